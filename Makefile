@@ -1,0 +1,34 @@
+# smaga: every target works on a fresh clone with nothing installed.
+SHELL := /bin/bash
+PYTHON ?= python3
+VENV ?= .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.smaga-setup
+PYTEST_ARGS ?=
+
+.PHONY: help setup run test test-slow params check-params clean-outputs
+
+help: ## list the targets
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | expand -t 18
+
+setup: $(STAMP) ## create .venv (CPU torch first, then smaga[dev]); quick when done
+$(STAMP): pyproject.toml
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/pip install -q torch==2.13.0
+	$(BIN)/pip install -q -e '.[dev]'
+	touch $(STAMP)
+
+run: setup ## the full pipeline on the embedded default subject (dvc repro)
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro
+
+test: setup ## the test suite (slow tests excluded)
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/pytest -q -m "not slow" $(PYTEST_ARGS)
+
+test-slow: setup ## only the slow tests
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/pytest -q -m slow $(PYTEST_ARGS)
+
+params: setup ## compose conf/ into params.yaml (the file dvc reads)
+	$(BIN)/smaga params > params.yaml.tmp && mv params.yaml.tmp params.yaml
+
+check-params: setup ## fail when params.yaml has drifted from conf/
+	$(BIN)/smaga params | diff -u params.yaml -

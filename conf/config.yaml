@@ -1,0 +1,22 @@
+# Root of the Hydra tree. Each stage is a config group; `profile` (last) scales every stage at once.
+# Schemas: src/smaga/config.py (root) and src/smaga/<stage>/config.py (one per group).
+defaults:
+  - _self_
+  - paths: default
+  - subject: skirt_long
+  - synth: default
+  - profile: default
+  - override hydra/job_logging: stdout
+
+seed: 0
+device: cpu
+threads: 2
+
+hydra:
+  run:
+    dir: .
+  output_subdir: null
+  job:
+    chdir: false
+  sweep:
+    dir: ${paths.root}/multirun

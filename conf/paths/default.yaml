@@ -1,0 +1,2 @@
+# Everything a stage writes lives under root: data/, models/, reports/.
+root: .

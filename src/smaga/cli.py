@@ -1,0 +1,89 @@
+"""`smaga <stage> [hydra overrides]`: one verb per pipeline stage.
+
+Two ways to get a config:
+  smaga synth subject=skirt_long profile=tiny     Hydra composes conf/ (multirun and launchers work: -m)
+  smaga synth --params params.yaml [key=value]    run from a composed params file (what dvc.yaml does, so
+                                                  `dvc exp run -S ...` edits reach the stage)
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+from typing import Callable
+
+from smaga.config import SmagaConfig, compose, conf_dir, load_params, to_yaml, validate
+from smaga.errors import SmagaError
+
+# verb -> "module:function" taking a SmagaConfig; imported only when the verb runs.
+STAGES: dict[str, str] = {
+    "synth": "smaga.synth.stage:run",
+}
+# verbs with their own argparse front end (not config driven)
+TOOLS: dict[str, str] = {}
+
+
+def _resolve(target: str) -> Callable:
+    module, func = target.split(":")
+    return getattr(importlib.import_module(module), func)
+
+
+def run_stage(verb: str, cfg: SmagaConfig) -> None:
+    """Run one stage on a validated config (also the entry point the tests use)."""
+    import torch
+
+    torch.set_num_threads(cfg.threads)
+    start = time.perf_counter()
+    _resolve(STAGES[verb])(cfg)
+    print(f"smaga {verb}: done in {time.perf_counter() - start:.1f} s", file=sys.stderr)
+
+
+def _hydra_stage(verb: str, args: list[str]) -> None:
+    import hydra
+
+    @hydra.main(version_base="1.3", config_path=str(conf_dir()), config_name="config")
+    def app(raw) -> None:
+        try:
+            run_stage(verb, validate(raw, source="conf/"))
+        except SmagaError as err:
+            print(f"smaga {verb}: error: {err}", file=sys.stderr)
+            sys.exit(2)
+
+    sys.argv = [f"smaga-{verb}", *args]
+    app()
+
+
+def _usage() -> str:
+    verbs = ", ".join(["params", *STAGES, *TOOLS])
+    return f"usage: smaga <verb> [--params FILE] [overrides]\nverbs: {verbs}\n" + (__doc__ or "")
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if not argv or argv[0] in ("-h", "--help", "help"):
+        print(_usage())
+        return
+    verb, args = argv[0], argv[1:]
+    try:
+        if verb == "params":
+            sys.stdout.write(to_yaml(compose(args)))
+        elif verb in TOOLS:
+            _resolve(TOOLS[verb])(args)
+        elif verb not in STAGES:
+            raise SmagaError(f"unknown verb '{verb}'; known: {', '.join(['params', *STAGES, *TOOLS])}")
+        elif "--params" in args:
+            i = args.index("--params")
+            if i + 1 >= len(args):
+                raise SmagaError("--params needs a file name")
+            cfg = load_params(args[i + 1], args[:i] + args[i + 2 :])
+            run_stage(verb, cfg)
+        else:
+            _hydra_stage(verb, args)
+    except SmagaError as err:
+        print(f"smaga {verb}: error: {err}", file=sys.stderr)
+        sys.exit(2)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,101 @@
+"""The root structured config: one field per stage group, each schema kept next to its stage's code.
+
+Hydra composes `conf/` (pure YAML, so `dvc exp run` can compose it without importing smaga); every entry
+point then merges the result into `SmagaConfig`, so an unknown key or a wrong type fails before any work.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from smaga.errors import SmagaError
+from smaga.paths import PathsConfig
+from smaga.synth.config import SubjectConfig, SynthConfig
+
+
+@dataclass
+class ProfileConfig:
+    """Which size of run this is; the profile files also override fields of the stage groups."""
+
+    name: str = MISSING  # tiny (CI, seconds per stage) | default (2-core CPU, 128^2) | paper (GPU scale)
+
+
+@dataclass
+class SmagaConfig:
+    seed: int = 0  # every random choice of every stage derives from this
+    device: str = "cpu"  # torch device of the training stages; CPU is the default everywhere
+    threads: int = 2  # torch intra-op threads (the C++ rasterizer is deterministic for a fixed count)
+    paths: PathsConfig = field(default_factory=PathsConfig)
+    profile: ProfileConfig = field(default_factory=ProfileConfig)
+    subject: SubjectConfig = field(default_factory=SubjectConfig)
+    synth: SynthConfig = field(default_factory=SynthConfig)
+
+
+class ConfigError(SmagaError):
+    """A config that does not match the schema; the message names the key and the problem."""
+
+
+def conf_dir() -> Path:
+    """The `conf/` tree of the checkout this package was installed from (editable install)."""
+    path = Path(__file__).resolve().parents[2] / "conf"
+    if not (path / "config.yaml").is_file():
+        raise ConfigError(f"{path}/config.yaml: not found; smaga must be installed editable from its repo")
+    return path
+
+
+def validate(cfg: DictConfig | dict[str, Any], source: str = "config") -> SmagaConfig:
+    """Merge a composed config into the schema and return the typed object.
+
+    Raises ConfigError naming the offending key when a key is unknown, a type is wrong or a value is missing.
+    """
+    raw = OmegaConf.create(cfg) if isinstance(cfg, dict) else cfg
+    raw = OmegaConf.masked_copy(raw, [k for k in raw.keys() if k != "hydra"]) if "hydra" in raw else raw
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(SmagaConfig), raw)
+        obj = OmegaConf.to_object(merged)
+    except OmegaConfBaseException as err:
+        key = getattr(err, "full_key", None) or "?"
+        msg = str(err).splitlines()[0]
+        raise ConfigError(f"{source}: key '{key}': {msg}") from None
+    assert isinstance(obj, SmagaConfig)
+    return obj
+
+
+def to_yaml(cfg: SmagaConfig) -> str:
+    """The params.yaml text of a config: what `make params` writes and DVC tracks."""
+    return OmegaConf.to_yaml(OmegaConf.structured(cfg), resolve=True)
+
+
+def compose(overrides: list[str] | tuple[str, ...] = ()) -> SmagaConfig:
+    """Compose `conf/` with Hydra's compose API (tests, `smaga params`) and validate it."""
+    from hydra import compose as hydra_compose
+    from hydra import initialize_config_dir
+
+    from hydra.errors import HydraException
+
+    source = f"conf/ with overrides {list(overrides)}"
+    try:
+        with initialize_config_dir(config_dir=str(conf_dir()), version_base="1.3"):
+            cfg = hydra_compose(config_name="config", overrides=list(overrides))
+    except (HydraException, OmegaConfBaseException) as err:
+        raise ConfigError(f"{source}: {str(err).splitlines()[0]}") from None
+    return validate(cfg, source=source)
+
+
+def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> SmagaConfig:
+    """Read a composed params file (what `dvc repro` runs stages from), apply dotted overrides, validate."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"{path}: params file not found (run `make params`)")
+    try:
+        raw = OmegaConf.load(path)
+        if overrides:
+            raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(list(overrides)))
+    except OmegaConfBaseException as err:
+        raise ConfigError(f"{path}: {str(err).splitlines()[0]}") from None
+    return validate(raw, source=str(path))

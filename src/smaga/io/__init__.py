@@ -1,0 +1,1 @@
+"""File formats shared by the stages: atomic writes, images, the prepared-subject layout."""

@@ -1,0 +1,36 @@
+"""Where every stage reads and writes. All outputs hang under `paths.root` (default: the repo root)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+
+@dataclass
+class PathsConfig:
+    """Output locations; `paths.root=DIR` relocates data/, models/ and reports/ together."""
+
+    root: str = "."  # every output of every stage lives under this folder
+
+    @property
+    def base(self) -> Path:
+        return Path(self.root)
+
+    def prepared(self, subject: str) -> Path:
+        """The prepared-subject folder (docs/prepared_subject.md) that `synth` and `extract` write."""
+        return self.base / "data" / "prepared" / subject
+
+    def canonical(self, subject: str) -> Path:
+        """Canonical Gaussians (.ply) of a subject: PGI output and the template initialisation."""
+        return self.base / "data" / "canonical" / subject
+
+    def models(self, stage: str, subject: str) -> Path:
+        """Checkpoints and logs of a training stage."""
+        return self.base / "models" / stage / subject
+
+    def renders(self, method: str, subject: str) -> Path:
+        """Renders and deformed positions of a method, read by `evaluate`."""
+        return self.base / "data" / "renders" / subject / method
+
+    def reports(self) -> Path:
+        return self.base / "reports"
