@@ -1,0 +1,74 @@
+"""Every config composes and validates; typos fail at composition; params.yaml matches conf/."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+import yaml
+
+from smaga.config import ConfigError, compose, conf_dir, load_params, to_yaml
+from tests.conftest import REPO
+
+
+def _options(group: str) -> list[str]:
+    return sorted(p.stem for p in (conf_dir() / group).glob("*.yaml"))
+
+
+@pytest.mark.parametrize("profile", _options("profile"))
+@pytest.mark.parametrize("subject", _options("subject"))
+def test_every_subject_and_profile_composes(subject, profile):
+    cfg = compose([f"subject={subject}", f"profile={profile}"])
+    assert cfg.subject.name == subject
+    assert cfg.profile.name == profile
+
+
+def test_every_group_option_composes():
+    groups = [p.name for p in conf_dir().iterdir() if p.is_dir()]
+    assert {"subject", "profile", "synth", "paths"} <= set(groups)
+    for group in groups:
+        for option in _options(group):
+            compose([f"{group}={option}"])
+
+
+def test_profiles_scale_the_stages():
+    tiny, default = compose(["profile=tiny"]), compose([])
+    assert tiny.synth.resolution < default.synth.resolution == 128
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("+synth.resoluton=64", "resoluton"),  # a typo'd key
+        ("synth.resolution=big", "synth.resolution"),  # a wrong type
+        ("subject=nosuch", "subject/nosuch"),  # an unknown preset
+    ],
+)
+def test_bad_overrides_fail_at_composition(override, message):
+    with pytest.raises(ConfigError, match=message):
+        compose([override])
+
+
+def test_params_yaml_has_not_drifted():
+    committed = (REPO / "params.yaml").read_text()
+    assert committed == to_yaml(compose([])), "params.yaml drifted from conf/: run `make params`"
+
+
+def test_load_params_validates(tmp_path):
+    bad = tmp_path / "params.yaml"
+    doc = yaml.safe_load((REPO / "params.yaml").read_text())
+    doc["synth"]["n_test_viewz"] = 3
+    bad.write_text(yaml.safe_dump(doc))
+    with pytest.raises(ConfigError, match="n_test_viewz"):
+        load_params(bad)
+    assert load_params(REPO / "params.yaml", ["synth.resolution=64"]).synth.resolution == 64
+
+
+def test_cli_reports_bad_config_in_one_line():
+    proc = subprocess.run(
+        [sys.executable, "-m", "smaga.cli", "params", "synth.resolution=big"], capture_output=True, text=True
+    )
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "synth.resolution" in lines[0]

@@ -1,0 +1,75 @@
+"""End to end: the whole `dvc repro` under profile=tiny in a temporary copy of the repo.
+
+Every stage that joins dvc.yaml is exercised here, so CI runs the full pipeline on every change.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tests.conftest import REPO
+
+
+def _sh(args: list[str], cwd: Path, env: dict[str, str]) -> str:
+    proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, f"{' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    return proc.stdout + proc.stderr
+
+
+def _ran(output: str) -> set[str]:
+    return set(re.findall(r"Running stage '([^']+)'", output))
+
+
+@pytest.fixture(scope="module")
+def tiny_repo(tmp_path_factory) -> tuple[Path, dict[str, str]]:
+    """A git copy of the working tree with params.yaml composed under profile=tiny."""
+    dest = tmp_path_factory.mktemp("e2e") / "repo"
+    files = subprocess.run(
+        ["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=REPO, capture_output=True, text=True
+    ).stdout.split()
+    for rel in files:
+        src = REPO / rel
+        if src.is_file():
+            (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(src, dest / rel)
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}", DVC_NO_ANALYTICS="1")
+    params = subprocess.run(
+        [sys.executable, "-m", "smaga.cli", "params", "profile=tiny"], cwd=dest, env=env, capture_output=True, text=True
+    )
+    assert params.returncode == 0, params.stderr
+    (dest / "params.yaml").write_text(params.stdout)
+    _sh(["git", "init", "-q"], dest, env)
+    _sh(["git", "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A"], dest, env)
+    _sh(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "e2e"], dest, env)
+    return dest, env
+
+
+def test_dvc_repro_tiny_runs_every_stage_then_is_a_no_op(tiny_repo):
+    repo, env = tiny_repo
+    stages = set(yaml.safe_load((repo / "dvc.yaml").read_text())["stages"])
+    first = _sh([sys.executable, "-m", "dvc", "repro"], repo, env)
+    assert _ran(first) >= {s for s in stages if not s.startswith("extract")}, first[-2000:]
+    prepared = repo / "data" / "prepared" / "skirt_long"
+    assert (prepared / "splits.json").is_file() and (prepared / "gt" / "garment_vertices.npy").is_file()
+    second = _sh([sys.executable, "-m", "dvc", "repro"], repo, env)
+    assert _ran(second) == set(), second[-2000:]
+
+
+def test_garment_change_reruns_only_its_dependents(tiny_repo):
+    repo, env = tiny_repo
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    params["subject"]["garment"]["length"] = float(params["subject"]["garment"]["length"]) * 0.9
+    (repo / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    status = _sh([sys.executable, "-m", "dvc", "status", "--json"], repo, env)
+    changed = set(yaml.safe_load(status) or {})
+    assert "synth" in changed
+    out = _sh([sys.executable, "-m", "dvc", "repro", "synth"], repo, env)
+    assert _ran(out) == {"synth"}
