@@ -6,17 +6,20 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.smaga-setup
 PYTEST_ARGS ?=
 
-.PHONY: help setup run test test-slow params check-params clean-outputs
+.PHONY: help setup browser run test test-slow params check-params clean-outputs
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | expand -t 18
 
-setup: $(STAMP) ## create .venv (CPU torch first, then smaga[dev]); quick when done
+setup: $(STAMP) browser ## create .venv (CPU torch first, then smaga[dev]); quick when done
 $(STAMP): pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/pip install -q torch==2.13.0
 	$(BIN)/pip install -q -e '.[dev]'
 	touch $(STAMP)
+
+browser: ## Debian's chromium (the report test opens the page headless); quick when present
+	@test -x /usr/bin/chromium || (apt-get update && apt-get install -y --no-install-recommends chromium)
 
 run: setup ## the full pipeline on the embedded default subject (dvc repro)
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro

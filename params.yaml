@@ -21,8 +21,13 @@ subject:
     flare: 1.9
     stretch_compliance: 1.0e-07
     bend_compliance: 0.001
+    shear_compliance: 0.0001
     damping: 0.02
     mass_per_area: 0.2
+    tether_compliance: 0.0
+    clearance: 0.012
+    thickness: 0.008
+    preroll: 2.0
   motion:
     train:
     - spin
@@ -43,3 +48,161 @@ synth:
   n_test_views: 3
   test_view_stride: 4
   rig: cmu_mb
+extract:
+  source: video
+  input: ''
+  split: default
+  camera: ''
+  start: 0
+  end: -1
+  stride: 1
+  max_frames: 0
+  holdout: 0.0
+  test_view_every: 30
+  linear: false
+  fps: 0.0
+  fov_deg: 50.0
+  camera_distance: 3.0
+  camera_height: 1.0
+  crop: true
+  crop_margin: 0.1
+  resolution: 128
+  mask:
+    method: auto
+    path: ''
+    background: ''
+    background_frames: []
+    threshold: 0.15
+    key_color:
+    - 0.0
+    - 1.0
+    - 0.0
+    key_threshold: 0.3
+    open_radius: 1
+    close_radius: 2
+    min_object_area: 64
+    max_hole_area: 256
+    min_area_fraction: 0.001
+  poses:
+    file: ''
+    smpl_model: ''
+nerf4d:
+  skin_k: 4
+  skin_sigma: 0.08
+  bbox_margin: 0.45
+  hull_resolution: 64
+  hull_min_fraction: 0.85
+  hull_dilate_px: 2
+  plane_res:
+  - 48
+  - 96
+  features: 16
+  hidden: 64
+  time_res: 64
+  deform_res: 24
+  deform_features: 8
+  iterations: 2500
+  rays: 2048
+  views_per_batch: 16
+  samples: 32
+  bg_fraction: 0.2
+  lr: 0.02
+  lr_final_ratio: 0.05
+  w_rgb: 1.0
+  w_alpha: 1.0
+  w_sparsity: 0.002
+  w_tv: 0.0005
+  w_time_smooth: 0.001
+  w_time_l1: 0.0005
+  w_deform: 0.01
+  w_deform_canonical: 1.0
+  iou_stride: 1
+  log_every: 50
+distill:
+  grid_resolution: 128
+  time_samples: 32
+  threshold: 40.0
+  shell: 0.03
+  n_gaussians: 20000
+  template_gaussians: 20000
+  opacity: 0.1
+  eval_radius: 0.03
+lbs:
+  canonical_frame: 0
+  resume: true
+  render_splits:
+  - train
+  - test_pose
+  - test_view
+  - ood
+  gaussians:
+    n_init: 8000
+    init_opacity: 0.9
+    init_scale_factor: 1.0
+    max_gaussians: 30000
+  skinning:
+    mode: field
+    grid_resolution: 32
+    padding: 0.1
+    init_temperature: 20.0
+    reg_weight: 1.0
+  non_rigid:
+    enabled: true
+    hidden: 64
+    layers: 2
+    frequencies: 4
+    pose_latent: 16
+    reg_weight: 1.0
+    lr: 0.001
+  densify:
+    enabled: true
+    start: 0.1
+    stop: 0.6
+    every: 100
+    grad_threshold: 0.0002
+    split_scale: 0.01
+    prune_opacity: 0.02
+  train:
+    iterations: 3000
+    lr_means: 0.00016
+    lr_means_final: 1.6e-06
+    lr_scales: 0.005
+    lr_quats: 0.001
+    lr_opacity: 0.05
+    lr_colors: 0.01
+    lr_skinning: 0.01
+    checkpoint_every: 500
+    log_every: 20
+evaluate:
+  methods:
+  - smad
+  - lbs
+  splits:
+  - train
+  - test_pose
+  - test_view
+  - ood
+  mask_mode: full
+  background: black
+  crop: none
+  crop_margin: 4
+  lpips: auto
+  lpips_net: alex
+  ssim:
+    win_size: 11
+    gaussian_weights: true
+    sigma: 1.5
+    use_sample_covariance: false
+  lpips_proxy:
+    scales: 3
+    c: 0.0026
+  motion:
+    spike_factor: 2.0
+report:
+  subjects: []
+  compare_split: test_pose
+  stills: 4
+  anim_frames: 32
+  anim_fps: 10.0
+  error_gain: 4.0
+  frame_height: 160

@@ -5,6 +5,12 @@ defaults:
   - paths: default
   - subject: skirt_long
   - synth: default
+  - evaluate: default
+  - report: default
+  - extract: default
+  - nerf4d: default
+  - distill: default
+  - lbs: default
   - profile: default
   - override hydra/job_logging: stdout
 

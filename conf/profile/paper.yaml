@@ -9,3 +9,9 @@ synth:
   max_frames_per_clip: 300
   settle_frames: 30
   blend_frames: 15
+lbs:
+  gaussians: {n_init: 50000, max_gaussians: 200000}
+  skinning: {grid_resolution: 64}
+  non_rigid: {hidden: 128, layers: 3, frequencies: 6, pose_latent: 32}
+  densify: {every: 100, start: 0.05, stop: 0.5}
+  train: {iterations: 30000, checkpoint_every: 2000, log_every: 50}

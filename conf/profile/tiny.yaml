@@ -11,3 +11,11 @@ synth:
   substeps: 4
   n_test_views: 3
   test_view_stride: 4
+  garment_rings: 6
+  garment_segments: 16
+lbs:
+  gaussians: {n_init: 400, max_gaussians: 800}
+  skinning: {grid_resolution: 8}
+  non_rigid: {hidden: 16, layers: 1, frequencies: 2, pose_latent: 4}
+  densify: {every: 10, start: 0.2, stop: 0.7}
+  train: {iterations: 40, checkpoint_every: 20, log_every: 5}

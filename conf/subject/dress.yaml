@@ -8,10 +8,15 @@ garment:
   flare: 2.2
   stretch_compliance: 1.0e-7
   bend_compliance: 1.0e-2
+  shear_compliance: 3.0e-4
   damping: 0.01
   mass_per_area: 0.15
+  tether_compliance: 0.0
+  clearance: 0.012
+  thickness: 0.008
+  preroll: 2.0
 motion:
-  train: [spin, dance_b]
-  test_pose: [dance_a]
+  train: [dance_a, dance_b]
+  test_pose: [walk]
   ood: [spinkick]
   ood_speed: 1.0

@@ -8,10 +8,15 @@ garment:
   flare: 1.9
   stretch_compliance: 1.0e-7
   bend_compliance: 1.0e-3
+  shear_compliance: 1.0e-4
   damping: 0.02
   mass_per_area: 0.2
+  tether_compliance: 0.0
+  clearance: 0.012
+  thickness: 0.008
+  preroll: 2.0
 motion:
-  train: [spin, dance_a]
+  train: [dance_a, walk]
   test_pose: [dance_b]
   ood: [spinkick]
   ood_speed: 1.0

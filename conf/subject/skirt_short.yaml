@@ -8,10 +8,15 @@ garment:
   flare: 1.5
   stretch_compliance: 1.0e-7
   bend_compliance: 1.0e-4
+  shear_compliance: 1.0e-4
   damping: 0.03
   mass_per_area: 0.25
+  tether_compliance: 0.0
+  clearance: 0.012
+  thickness: 0.008
+  preroll: 2.0
 motion:
-  train: [dance_a, spin]
+  train: [walk, dance_a]
   test_pose: [dance_b]
-  ood: [spinkick]
+  ood: [run]
   ood_speed: 1.0

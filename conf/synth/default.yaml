@@ -8,4 +8,7 @@ blend_frames: 10
 substeps: 8
 n_test_views: 3
 test_view_stride: 4
+margin: 0.06
+garment_rings: 24
+garment_segments: 64
 rig: cmu_mb

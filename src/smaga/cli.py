@@ -19,6 +19,12 @@ from smaga.errors import SmagaError
 # verb -> "module:function" taking a SmagaConfig; imported only when the verb runs.
 STAGES: dict[str, str] = {
     "synth": "smaga.synth.stage:run",
+    "extract": "smaga.extract.stage:run",
+    "evaluate": "smaga.evaluate.stage:run",
+    "report": "smaga.report.stage:run",
+    "nerf4d": "smaga.nerf4d.stage:run",
+    "distill": "smaga.distill.stage:run",
+    "train-lbs": "smaga.lbs.stage:run",
 }
 # verbs with their own argparse front end (not config driven)
 TOOLS: dict[str, str] = {}

@@ -14,7 +14,13 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from smaga.errors import SmagaError
+from smaga.distill.config import DistillConfig
+from smaga.evaluate.config import EvaluateConfig
+from smaga.extract.config import ExtractConfig
+from smaga.lbs.config import LbsConfig
+from smaga.nerf4d.config import NeRF4DConfig
 from smaga.paths import PathsConfig
+from smaga.report.config import ReportConfig
 from smaga.synth.config import SubjectConfig, SynthConfig
 
 
@@ -34,6 +40,12 @@ class SmagaConfig:
     profile: ProfileConfig = field(default_factory=ProfileConfig)
     subject: SubjectConfig = field(default_factory=SubjectConfig)
     synth: SynthConfig = field(default_factory=SynthConfig)
+    extract: ExtractConfig = field(default_factory=ExtractConfig)
+    nerf4d: NeRF4DConfig = field(default_factory=NeRF4DConfig)
+    distill: DistillConfig = field(default_factory=DistillConfig)
+    lbs: LbsConfig = field(default_factory=LbsConfig)
+    evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
+    report: ReportConfig = field(default_factory=ReportConfig)
 
 
 class ConfigError(SmagaError):

@@ -28,15 +28,20 @@ class GarmentConfig:
     flare: float = 1.6  # hem radius / waist radius
     stretch_compliance: float = 1e-7  # XPBD compliance of edge constraints (m/N); 0 = inextensible
     bend_compliance: float = 1e-3  # XPBD compliance of bending constraints; larger = softer
-    damping: float = 0.02  # fraction of velocity removed per second-scale step (air drag)
+    shear_compliance: float = 1e-4  # XPBD compliance of the quad diagonals (in-plane shear); larger = softer
+    damping: float = 0.02  # fraction of velocity removed every 1/30 s (air drag), independent of fps/substeps
     mass_per_area: float = 0.2  # kg / m^2
+    tether_compliance: float = 0.0  # XPBD compliance binding the bound vertices to the skin; 0 = rigid pin
+    clearance: float = 0.012  # metres between the body and the garment as built at rest
+    thickness: float = 0.008  # collision margin kept between cloth and body collider (<= clearance)
+    preroll: float = 2.0  # seconds simulated (heavily damped) on the first body frame before frame 0
 
 
 @dataclass
 class MotionConfig:
     """Which real mocap clips make each split (DeepMimic names, or paths to .bvh files)."""
 
-    train: list[str] = field(default_factory=lambda: ["spin", "dance_a"])
+    train: list[str] = field(default_factory=lambda: ["dance_a", "walk"])
     test_pose: list[str] = field(default_factory=lambda: ["dance_b"])
     ood: list[str] = field(default_factory=lambda: ["spinkick"])
     ood_speed: float = 1.0  # time scale of the ood clips (>1 = faster)
@@ -64,4 +69,7 @@ class SynthConfig:
     substeps: int = 8  # cloth solver substeps per frame
     n_test_views: int = 3  # held-out cameras at other azimuths
     test_view_stride: int = 4  # every k-th train frame is rendered from the held-out cameras
+    margin: float = 0.06  # free image border around the subject, as a fraction of the image side
+    garment_rings: int = 24  # garment mesh rows from waist to hem
+    garment_segments: int = 64  # garment mesh columns around the body
     rig: str = "cmu_mb"  # anny rig

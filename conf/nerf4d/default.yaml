@@ -1,0 +1,31 @@
+# The deformable 4D NeRF (schema: smaga.nerf4d.config.NeRF4DConfig); profiles scale it. See docs/pgi.md.
+skin_k: 4
+skin_sigma: 0.08
+bbox_margin: 0.45
+hull_resolution: 64
+hull_min_fraction: 0.85
+hull_dilate_px: 2
+plane_res: [48, 96]
+features: 16
+hidden: 64
+time_res: 64
+deform_res: 24
+deform_features: 8
+iterations: 2500
+rays: 2048
+views_per_batch: 16
+samples: 32
+bg_fraction: 0.2
+lr: 0.02
+lr_final_ratio: 0.05
+w_rgb: 1.0
+w_alpha: 1.0
+w_sparsity: 0.002
+w_occlusion: 0.05
+w_tv: 0.0005
+w_time_smooth: 0.001
+w_time_l1: 0.0005
+w_deform: 0.01
+w_deform_canonical: 1.0
+iou_stride: 1
+log_every: 50

@@ -1,0 +1,99 @@
+"""Skinning weights of arbitrary points from their distance to the bones of a skeleton (no body mesh).
+
+Bone `j` is the rigid part driven by joint `j`'s transform: the segments from joint `j` to each of its
+children (a leaf joint's bone is the joint itself, a zero-length segment). A point's weight on bone `j`
+falls off with its distance to that bone, `exp(-d_j^2 / (2 sigma^2))`, over its `k` nearest bones only,
+normalised to sum to one. Used by the 4D NeRF's skeleton-guided canonicalisation and by the SMAD deformer to
+initialise per-node weights, where points (skirt, hair) are far from any template surface.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from smaga.errors import SmagaError
+
+
+def bone_segments(joints: torch.Tensor, parents: np.ndarray | torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The segments that make up each bone.
+
+    Args:
+        joints: [..., J, 3] joint positions.
+        parents: [J] parent index of each joint, -1 for the root (joints in any order).
+
+    Returns:
+        starts [..., S, 3], ends [..., S, 3], owner [S] (long): segment s belongs to bone owner[s]; every
+        bone owns at least one segment.
+    """
+    parents = torch.as_tensor(np.asarray(parents), dtype=torch.long)
+    J = parents.shape[0]
+    assert joints.shape[-2:] == (J, 3), f"joints {tuple(joints.shape)} != [..., {J}, 3]"
+    if parents.ndim != 1 or bool(((parents < -1) | (parents >= J)).any()):
+        raise SmagaError(f"skeleton parents {parents.tolist()}: expected [J] indices in [-1, {J})")
+    child = torch.nonzero(parents >= 0).flatten()
+    leaves = torch.tensor([j for j in range(J) if not bool((parents == j).any())], dtype=torch.long)
+    owner = torch.cat([parents[child], leaves])
+    ends_idx = torch.cat([child, leaves])
+    return joints[..., owner, :], joints[..., ends_idx, :], owner
+
+
+def bone_distances(points: torch.Tensor, joints: torch.Tensor, parents: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """Euclidean distance of points to every bone.
+
+    Args:
+        points: [N, 3] (one point against all bones) or [N, J, 3] (point j measured against bone j only:
+            the per-bone canonicalised copies of one observed point).
+        joints: [J, 3] joint positions in the space of `points`.
+        parents: [J] parent indices, -1 for the root.
+
+    Returns:
+        [N, J] distances (metres).
+    """
+    J = joints.shape[0]
+    assert joints.shape == (J, 3), f"joints {tuple(joints.shape)} != [J, 3]"
+    assert points.ndim in (2, 3) and points.shape[-1] == 3, f"points {tuple(points.shape)} != [N, 3] or [N, J, 3]"
+    starts, ends, owner = bone_segments(joints, parents)
+    owner = owner.to(points.device)
+    starts, ends = starts.to(points), ends.to(points)
+    if points.ndim == 3:
+        assert points.shape[1] == J, f"points {tuple(points.shape)} != [N, {J}, 3]"
+        p = points[:, owner]  # [N, S, 3]: each segment sees the copy of its own bone
+    else:
+        p = points[:, None, :]
+    seg = ends - starts  # [S, 3]
+    length2 = (seg * seg).sum(-1).clamp_min(1e-12)
+    s = (((p - starts) * seg).sum(-1) / length2).clamp(0.0, 1.0)  # [N, S] closest point parameter
+    d = (p - (starts + s[..., None] * seg)).norm(dim=-1)  # [N, S]
+    out = torch.full((d.shape[0], J), float("inf"), dtype=d.dtype, device=d.device)
+    return out.scatter_reduce(1, owner.expand_as(d), d, reduce="amin")
+
+
+def weights_from_distances(d: torch.Tensor, k: int, sigma: float) -> torch.Tensor:
+    """Gaussian falloff over the k nearest bones, normalised: [N, J] distances -> [N, J] weights (rows sum to 1)."""
+    assert d.ndim == 2, f"distances {tuple(d.shape)} != [N, J]"
+    if k < 1 or sigma <= 0:
+        raise SmagaError(f"bone weights: k={k} must be >= 1 and sigma={sigma} > 0")
+    k = min(k, d.shape[1])
+    near, idx = torch.topk(d, k, dim=1, largest=False)
+    # softmax subtracts the nearest bone's logit, so far-away points still get finite, normalised weights
+    w = torch.softmax(-(near * near) / (2.0 * sigma * sigma), dim=1)
+    return torch.zeros_like(d).scatter(1, idx, w)
+
+
+def bone_weights(
+    points: torch.Tensor, rest_joints: torch.Tensor, parents: np.ndarray | torch.Tensor, k: int = 4, sigma: float = 0.05
+) -> torch.Tensor:
+    """Skinning weights of points from their distance to the bones of a skeleton.
+
+    Args:
+        points: [N, 3] points in the same space as `rest_joints`.
+        rest_joints: [J, 3] joint positions (any pose, as long as it matches `points`).
+        parents: [J] parent index per joint, -1 for the root.
+        k: how many nearest bones share a point's weight.
+        sigma: falloff length (metres); smaller = stiffer, closer to nearest-bone skinning.
+
+    Returns:
+        [N, J] non-negative weights, each row summing to one, at most k non-zero, largest on the nearest bone.
+    """
+    return weights_from_distances(bone_distances(points, rest_joints, parents), k, sigma)

@@ -1,0 +1,19 @@
+"""Schema of the `distill` stage (conf/distill/default.yaml); the profiles scale the sizes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass
+class DistillConfig:
+    """Personalised Gaussian initialisation from the 4D NeRF, plus the naked-template initialisation."""
+
+    grid_resolution: int = 128  # voxels along the longest side of the NeRF's canonical box
+    time_samples: int = 32  # training frames averaged (evenly spaced; 0 = all of them)
+    threshold: float = 40.0  # time-averaged density (1/m) a voxel must exceed; 40/m is 50% opacity over 1.7 cm
+    shell: float = 0.03  # keep voxels at most this deep (metres) inside the thresholded solid; <= 0 keeps all
+    n_gaussians: int = 20000  # at most this many canonical Gaussians (voxel-grid clustering)
+    template_gaussians: int = 20000  # Gaussians sampled on the body surface for template.ply
+    opacity: float = 0.1  # initial opacity of every Gaussian (3DGS's usual start)
+    eval_radius: float = 0.03  # metres: the coverage / precision distance of pgi_metrics.json

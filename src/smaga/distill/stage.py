@@ -1,0 +1,132 @@
+"""`smaga distill`: Personalised Gaussian Initialisation from the 4D NeRF, and the naked-template baseline.
+
+Writes <root>/data/canonical/<subject>/:
+  gaussians.ply      PGI: thresholded time-averaged density, clustered into at most N isotropic Gaussians
+  template.ply       Gaussians sampled on the body mesh at the canonical frame (subjects with gt/ only)
+  pgi_metrics.json   coverage / precision against gt/ and the 4D NeRF's silhouette IoU (subjects with gt/)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from smaga.config import SmagaConfig
+from smaga.distill.config import DistillConfig
+from smaga.distill.grid import (
+    cluster_means,
+    frame_samples,
+    knn_scale,
+    threshold_shell,
+    time_averaged_density,
+    voxel_clusters,
+)
+from smaga.distill.surface import coverage, dense_surface, precision, sample_surface
+from smaga.errors import SmagaError
+from smaga.io.atomic import atomic_dir
+from smaga.io.subject import PreparedSubject
+from smaga.nerf4d.hull import Grid
+from smaga.nerf4d.model import CHECKPOINT, NeRF4D, load_checkpoint
+from smaga.nerf4d.stage import METRICS as NERF_METRICS
+
+_TEMPLATE_GREY = 0.5  # the template carries no appearance; the LBS baseline learns its colours
+_SURFACE_SAMPLES = 200_000  # per mesh, for distances to the ground-truth surface
+
+
+def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig) -> dict[str, np.ndarray]:
+    """Canonical Gaussians of a trained model: means [K, 3], rgb [K, 3], scale [K] (isotropic, metres)."""
+    hi = hull.lo + np.asarray(hull.shape) * hull.voxel
+    grid = Grid.around(hull.lo, hi, c.grid_resolution)
+    x = grid.centres()
+    inside = hull.lookup(hull_occ, x)  # the NeRF never puts matter outside its hull
+    times = frame_samples(model.n_times, c.time_samples)
+    density = torch.zeros(x.shape[0])
+    density[inside] = time_averaged_density(model, x[inside], times)
+    keep = threshold_shell(density.reshape(grid.shape).numpy(), c.threshold, c.shell / grid.voxel).reshape(-1)
+    if not keep.any():
+        raise SmagaError(
+            f"distill: no voxel has time-averaged density above {c.threshold}/m (max {float(density.max()):.1f}/m); "
+            "lower distill.threshold or train the 4D NeRF longer"
+        )
+    pts, w = x[keep], density[keep]
+    with torch.no_grad():  # colour of the canonical frame (view 0): the pose the Gaussians are placed in
+        rgb = model.canonical(pts, torch.zeros(len(pts), dtype=torch.long))[1]
+    labels = voxel_clusters(pts.numpy().astype(np.float64), c.n_gaussians, grid.lo, grid.voxel)
+    wn = w.numpy().astype(np.float64)
+    means = cluster_means(pts.numpy().astype(np.float64), labels, wn)
+    colours = cluster_means(rgb.numpy().astype(np.float64), labels, wn)
+    return {"means": means, "rgb": colours, "scale": knn_scale(means), "voxels": np.asarray(int(keep.sum()))}
+
+
+def template_gaussians(subject: PreparedSubject, frame: int, c: DistillConfig, seed: int) -> dict[str, np.ndarray]:
+    """Gaussians sampled on the ground-truth body surface at the canonical frame (grey, kNN scales)."""
+    verts = np.asarray(subject.gt("body_vertices")[frame], np.float64)
+    faces = np.asarray(subject.gt("body_faces"), np.int64)
+    means = sample_surface(verts, faces, c.template_gaussians, np.random.default_rng(seed))
+    return {"means": means, "rgb": np.full((len(means), 3), _TEMPLATE_GREY), "scale": knn_scale(means)}
+
+
+def write_gaussians(path: Path, g: dict[str, np.ndarray], opacity: float) -> None:
+    """Isotropic Gaussians as a standard 3DGS .ply (smaga.io.ply)."""
+    from smaga.io.ply import write_gaussians_ply
+
+    K = len(g["means"])
+    write_gaussians_ply(
+        path,
+        means=g["means"].astype(np.float32),
+        rgb=np.clip(g["rgb"], 0.0, 1.0).astype(np.float32),
+        opacity=np.full(K, opacity, np.float32),
+        scales=np.repeat(g["scale"][:, None], 3, 1).astype(np.float32),
+        quats=np.tile(np.array([1.0, 0.0, 0.0, 0.0], np.float32), (K, 1)),
+    )
+
+
+def pgi_metrics(subject: PreparedSubject, frame: int, pgi: np.ndarray, template: np.ndarray, radius: float,
+                seed: int) -> dict[str, float]:
+    """The PGI bar's figures at the canonical frame: garment coverage and clothed-surface precision."""
+    body = (np.asarray(subject.gt("body_vertices")[frame]), np.asarray(subject.gt("body_faces"), np.int64))
+    garment = (np.asarray(subject.gt("garment_vertices")[frame]), np.asarray(subject.gt("garment_faces"), np.int64))
+    surface = dense_surface([body, garment], _SURFACE_SAMPLES, np.random.default_rng(seed))
+    return {
+        "coverage_gaussians": coverage(garment[0], pgi, radius),
+        "coverage_template": coverage(garment[0], template, radius),
+        "precision_gaussians": precision(pgi, surface, radius),
+        "precision_template": precision(template, surface, radius),
+    }
+
+
+def _nerf_iou(nerf_dir: Path) -> float:
+    path = nerf_dir / NERF_METRICS
+    if not path.is_file():
+        return float("nan")
+    return float(json.loads(path.read_text()).get("silhouette_iou_mean", float("nan")))
+
+
+def run(cfg: SmagaConfig) -> None:
+    c = cfg.distill
+    torch.manual_seed(cfg.seed)
+    nerf_dir = cfg.paths.models("nerf4d", cfg.subject.name)
+    model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
+    subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
+    frame = int(meta["frames"][0])  # the canonical frame: the first training frame
+    pgi = distill_gaussians(model, hull, hull_occ, c)
+    has_gt = subject.has_gt()
+    template = template_gaussians(subject, frame, c, cfg.seed) if has_gt else None
+    out = cfg.paths.canonical(subject.name)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_dir(out) as tmp:
+        write_gaussians(tmp / "gaussians.ply", pgi, c.opacity)
+        if template is not None:
+            write_gaussians(tmp / "template.ply", template, c.opacity)
+        summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]), "canonical_frame": frame}
+        if template is not None:
+            summary |= pgi_metrics(subject, frame, pgi["means"], template["means"], c.eval_radius, cfg.seed)
+            summary |= {"silhouette_iou": _nerf_iou(nerf_dir), "radius": c.eval_radius,
+                        "n_template": len(template["means"])}
+            (tmp / "pgi_metrics.json").write_text(json.dumps(summary, indent=1, allow_nan=True))
+    parts = [f"{k} {v:.3f}" for k, v in summary.items() if isinstance(v, float) and math.isfinite(v)]
+    print(f"distill: {subject.name}: {summary['n_gaussians']} Gaussians; " + ", ".join(parts))

@@ -1,0 +1,104 @@
+"""Score one method on one split: per-frame image, motion and 3D rows, and their split summary."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from smaga.errors import SmagaError
+from smaga.evaluate import geometry, image_metrics, motion
+from smaga.evaluate.config import EvaluateConfig
+from smaga.evaluate.real_lpips import Metric
+from smaga.evaluate.renders import MethodRenders
+from smaga.io.subject import PreparedSubject, Split
+
+IMAGE_METRICS = ("psnr", "ssim", "lpips_proxy", "lpips")
+
+
+@dataclass
+class SplitScores:
+    """Per-frame rows of one (method, split): `frames` per (camera, t), `geometry` per t (synthetic only)."""
+
+    frames: list[dict] = field(default_factory=list)
+    geometry: list[dict] = field(default_factory=list)
+
+
+def crop_box(subject: PreparedSubject, split: Split, cam: str, cfg: EvaluateConfig) -> tuple[slice, slice]:
+    """The crop of a (split, camera): the whole image, or the bbox of the union of its gt masks + margin."""
+    if cfg.crop == "none":
+        return slice(None), slice(None)
+    union = np.zeros(subject.mask(cam, split.frames[0]).shape, bool)
+    for t in split.frames:
+        union |= subject.mask(cam, t) > 0.5
+    return image_metrics.bbox(union, cfg.crop_margin)
+
+
+def _image_row(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray | None, cfg: EvaluateConfig,
+               lpips: Metric | None) -> dict[str, float]:
+    row = {
+        "psnr": image_metrics.psnr(pred, gt, mask),
+        "ssim": image_metrics.ssim(pred, gt, cfg.ssim, mask),
+        "lpips_proxy": image_metrics.lpips_proxy(pred, gt, cfg.lpips_proxy, mask),
+    }
+    if lpips is not None:
+        row["lpips"] = lpips(pred, gt, mask)
+    return row
+
+
+def score_images(subject: PreparedSubject, renders: MethodRenders, name: str, split: Split, cfg: EvaluateConfig,
+                 lpips: Metric | None) -> list[dict]:
+    """One row per (camera, frame): image metrics and the motion error (NaN on a sequence's first frame)."""
+    rows = []
+    for cam in split.cameras:
+        box = crop_box(subject, split, cam, cfg)
+        for seq in split.sequences:
+            prev = None
+            for t in seq.frames:
+                gt_full = subject.frame(cam, t)
+                pred = renders.image(name, cam, t, gt_full.shape[:2])[box]
+                gt, gt_mask = gt_full[box], subject.mask(cam, t)[box] > 0.5
+                if min(gt.shape[:2]) < cfg.ssim.win_size:
+                    raise SmagaError(f"{renders.root / name / cam}: evaluated image {gt.shape[1]}x{gt.shape[0]} "
+                                     f"is smaller than evaluate.ssim.win_size={cfg.ssim.win_size}")
+                fg = gt_mask | image_metrics.coverage(pred)
+                row = {"split": name, "sequence": seq.name, "cam": cam, "t": t,
+                       **_image_row(pred, gt, fg if cfg.mask_mode == "mask" else None, cfg, lpips)}
+                row["motion_error"] = float("nan")
+                if prev is not None:
+                    pred_prev, gt_prev, fg_prev = prev
+                    row["motion_error"] = motion.motion_error(pred_prev, pred, gt_prev, gt, fg | fg_prev)
+                prev = (pred, gt, fg)
+                rows.append(row)
+    return rows
+
+
+def score_geometry(subject: PreparedSubject, renders: MethodRenders, name: str, split: Split) -> list[dict]:
+    """One row per frame of the split: garment, body and centre error of the deformed centres (mm)."""
+    centres = renders.centres(name, len(split.frames))
+    garment, body = subject.gt("garment_vertices"), subject.gt("body_vertices")
+    rows, i = [], 0
+    for seq in split.sequences:
+        for t in seq.frames:
+            if t >= len(garment) or t >= len(body):
+                raise SmagaError(f"{subject.root / 'gt'}: frame {t} beyond the ground truth ({len(garment)} frames)")
+            rows.append({"split": name, "sequence": seq.name, "t": t,
+                         **geometry.frame_errors(centres[i], np.asarray(garment[t]), np.asarray(body[t]))})
+            i += 1
+    return rows
+
+
+def summarise(scores: SplitScores, cfg: EvaluateConfig) -> dict[str, float]:
+    """The `{metric: value}` of a split: image means, motion summary, 3D means (and garment p95)."""
+    out: dict[str, float] = {"n_images": len(scores.frames)}
+    for key in IMAGE_METRICS:
+        values = [r[key] for r in scores.frames if key in r]
+        if values:
+            out[key] = float(np.mean(values))
+    errors = np.array([r["motion_error"] for r in scores.frames if not np.isnan(r["motion_error"])])
+    out.update(motion.summarise(errors, cfg.motion.spike_factor) if errors.size else {"motion_frames": 0})
+    if scores.geometry:
+        for key in ("garment_error_mm", "body_error_mm", "centre_error_mm"):
+            out[key] = float(np.mean([r[key] for r in scores.geometry]))
+        out["garment_error_mm_p95"] = float(np.percentile([r["garment_error_mm"] for r in scores.geometry], 95))
+    return out

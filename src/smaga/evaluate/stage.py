@@ -1,0 +1,110 @@
+"""`smaga evaluate`: score every configured method's renders against the prepared subject.
+
+Writes, per method, under `<root>/reports/metrics/<subject>/`:
+  <method>.json           {split: {metric: value}, "protocol": {...}}  (a DVC metrics file)
+  <method>.frames.csv     one row per (split, camera, frame): psnr, ssim, lpips_proxy[, lpips], motion_error
+  <method>.geometry.csv   one row per (split, frame): garment/body/centre error in mm (header only without gt/)
+Every method is scored before anything is written, so a bad render leaves no output at all.
+"""
+
+from __future__ import annotations
+
+import json
+from importlib import metadata
+from pathlib import Path
+
+import pandas as pd
+
+from smaga.config import SmagaConfig
+from smaga.errors import SmagaError
+from smaga.evaluate import real_lpips, scoring
+from smaga.evaluate.config import EvaluateConfig
+from smaga.evaluate.renders import MethodRenders
+from smaga.io.atomic import atomic_file, write_text
+from smaga.io.subject import PreparedSubject, Split
+
+GEOMETRY_COLUMNS = ["split", "sequence", "t", "garment_error_mm", "body_error_mm", "centre_error_mm"]
+LIBRARIES = ("numpy", "scipy", "scikit-image", "openimageio", "smaga", "lpips")
+
+
+def metrics_dir(cfg: SmagaConfig) -> Path:
+    return cfg.paths.reports() / "metrics" / cfg.subject.name
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for lib in LIBRARIES:
+        try:
+            out[lib] = metadata.version(lib)
+        except metadata.PackageNotFoundError:
+            out[lib] = "not installed"
+    return out
+
+
+def protocol(cfg: EvaluateConfig, subject: PreparedSubject, splits: dict[str, Split],
+             lpips_used: bool) -> dict:
+    """The settings that make the numbers comparable (recorded next to them in every metrics JSON)."""
+    cams = subject.cameras()
+    used = sorted({c for s in cfg.splits for c in splits[s].cameras})
+    return {
+        "subject": subject.name,
+        "background": cfg.background,
+        "mask_mode": cfg.mask_mode,
+        "crop": cfg.crop if cfg.crop == "none" else f"bbox+{cfg.crop_margin}px",
+        "resolution": {c: [cams[c].height, cams[c].width] for c in used if c in cams},
+        "ssim": {"data_range": 1.0, "channel_axis": -1, "win_size": cfg.ssim.win_size,
+                 "gaussian_weights": cfg.ssim.gaussian_weights, "sigma": cfg.ssim.sigma,
+                 "use_sample_covariance": cfg.ssim.use_sample_covariance},
+        "lpips_proxy": {"scales": cfg.lpips_proxy.scales, "c": cfg.lpips_proxy.c},
+        "lpips": f"lpips package, net={cfg.lpips_net}, inputs in [-1, 1]" if lpips_used else "not computed",
+        "motion_spike_factor": cfg.motion.spike_factor,
+        "geometry": "gt/" if subject.has_gt() else "none",
+        # the definitions are versioned with the code; the full text would flood `dvc metrics show`
+        "definitions": "docs/evaluation.md",
+        "splits": list(cfg.splits),
+        "libraries": _versions(),
+    }
+
+
+def score_method(subject: PreparedSubject, splits: dict[str, Split], renders: MethodRenders, cfg: EvaluateConfig,
+                 lpips: real_lpips.Metric | None) -> dict[str, scoring.SplitScores]:
+    """Per-frame rows of every configured split of one method."""
+    out = {}
+    for name in cfg.splits:
+        scores = scoring.SplitScores(frames=scoring.score_images(subject, renders, name, splits[name], cfg, lpips))
+        if subject.has_gt():
+            scores.geometry = scoring.score_geometry(subject, renders, name, splits[name])
+        out[name] = scores
+    return out
+
+
+def _write(folder: Path, method: str, scores: dict[str, scoring.SplitScores], cfg: EvaluateConfig,
+           proto: dict) -> None:
+    doc = {name: scoring.summarise(s, cfg) for name, s in scores.items()}
+    doc["protocol"] = proto
+    frames = pd.DataFrame([r for s in scores.values() for r in s.frames])
+    geometry = pd.DataFrame([r for s in scores.values() for r in s.geometry], columns=GEOMETRY_COLUMNS)
+    for suffix, table in ((".frames.csv", frames), (".geometry.csv", geometry)):
+        with atomic_file(folder / f"{method}{suffix}") as tmp:
+            table.to_csv(tmp, index=False, float_format="%.9g")
+    # the JSON last: it is the file DVC and the report key on
+    write_text(folder / f"{method}.json", json.dumps(doc, indent=1) + "\n")
+
+
+def run(cfg: SmagaConfig) -> None:
+    ecfg = cfg.evaluate
+    ecfg.check()
+    subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
+    splits = subject.splits()
+    missing = [s for s in ecfg.splits if s not in splits]
+    if missing:
+        raise SmagaError(f"{subject.root / 'splits.json'}: no split {missing} (config key 'evaluate.splits')")
+    # every method's folder is checked before any scoring, so a missing one fails in seconds
+    renders = {m: MethodRenders(cfg.paths.renders(m, cfg.subject.name), m) for m in ecfg.methods}
+    lpips = real_lpips.load(ecfg.lpips_net) if ecfg.lpips == "auto" else None
+    scores = {m: score_method(subject, splits, r, ecfg, lpips) for m, r in renders.items()}
+    proto = protocol(ecfg, subject, splits, lpips is not None)
+    folder = metrics_dir(cfg)
+    folder.mkdir(parents=True, exist_ok=True)
+    for method, method_scores in scores.items():
+        _write(folder, method, method_scores, ecfg, proto)

@@ -1,0 +1,1 @@
+"""`smaga extract`: videos, image folders and public dataset layouts -> the prepared-subject layout."""

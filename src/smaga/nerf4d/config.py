@@ -1,0 +1,49 @@
+"""Schema of the `nerf4d` stage (conf/nerf4d/default.yaml); the profiles scale the sizes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class NeRF4DConfig:
+    """A deformable 4D NeRF trained on the `train` split; see docs/pgi.md for every choice."""
+
+    # skeleton-guided canonicalisation (distance-to-bone weights, smaga.body.bone_weights)
+    skin_k: int = 4  # nearest bones sharing a point's weight
+    skin_sigma: float = 0.08  # falloff length of the bone weights (metres); wide so skirts blend hips and legs
+    bbox_margin: float = 0.45  # canonical box = canonical joints' box grown by this (metres), z clamped at 0
+    # visual hull carved from the masks in canonical space
+    hull_resolution: int = 64  # voxels along the box's longest side
+    hull_min_fraction: float = 0.85  # a voxel survives when inside the (dilated) mask in this share of frames
+    hull_dilate_px: int = 2  # mask dilation: tolerance for the garment's swing the skeleton does not explain
+    # K-Planes canonical field (density and colour; density modulated by space-time planes)
+    plane_res: list[int] = field(default_factory=lambda: [48, 96])  # multi-scale spatial plane resolutions
+    features: int = 16  # channels per plane
+    hidden: int = 64  # width of the decoder MLP
+    time_res: int = 64  # columns of the space-time planes (capped at the number of training frames)
+    # residual deformation (HexPlane, zero-initialised output: starts as the skeleton warp)
+    deform_res: int = 24
+    deform_features: int = 8
+    # ray batches and sampling
+    iterations: int = 2500
+    rays: int = 2048  # rays per iteration
+    views_per_batch: int = 16  # frames per iteration (rays split evenly between them)
+    samples: int = 32  # samples per ray between the hull's near and far depth
+    bg_fraction: float = 0.2  # share of rays from pixels inside the hull's footprint but outside the mask
+    # optimisation
+    lr: float = 0.02
+    lr_final_ratio: float = 0.05  # cosine decay to lr * this
+    # loss weights
+    w_rgb: float = 1.0
+    w_alpha: float = 1.0
+    w_sparsity: float = 0.002  # mean sample opacity: no density where nothing asks for it
+    w_occlusion: float = 0.05  # opacity of samples hidden behind the first surface: interiors empty into shells
+    w_tv: float = 0.0005  # total variation of the spatial planes
+    w_time_smooth: float = 0.001  # second difference along time of the space-time planes
+    w_time_l1: float = 0.0005  # space-time planes of the density toward 1 (a static density unless needed)
+    w_deform: float = 0.01  # squared residual offset (metres^2): the skeleton explains what it can
+    w_deform_canonical: float = 1.0  # residual at the canonical frame must vanish (canonical = frame 0)
+    # evaluation and logging
+    iou_stride: int = 1  # every k-th training frame rendered for the silhouette IoU
+    log_every: int = 50  # DVCLive step every k iterations

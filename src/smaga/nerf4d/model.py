@@ -1,0 +1,157 @@
+"""The 4D NeRF: skeleton canonicalisation + residual deformation + canonical K-Planes field, volume rendered.
+
+Observed point x at view v (time t_v):  x_sk = skeleton_canonicalise(x, v);  x_c = x_sk + delta(x_sk, t_v);
+density and colour = canonical_field(x_c, t_v). Samples whose x_sk falls outside the visual hull are empty by
+construction (the field is never evaluated there), which is what makes CPU training affordable.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from torch import nn
+
+from smaga.errors import SmagaError
+from smaga.nerf4d.field import CanonicalField, DeformField
+from smaga.nerf4d.hull import Grid
+from smaga.nerf4d.warp import SkeletonWarp
+
+CHECKPOINT = "checkpoint.pt"
+
+
+@dataclass
+class FieldSpec:
+    """Everything needed to rebuild the networks from a checkpoint (distill reads it, not the nerf4d config)."""
+
+    plane_res: list[int]
+    features: int
+    hidden: int
+    time_res: int
+    deform_res: int
+    deform_features: int
+
+
+class NeRF4D(nn.Module):
+    """Deformation + canonical field over a normalisation cube and `n_times` training frames."""
+
+    def __init__(self, spec: FieldSpec, box_lo: np.ndarray, box_hi: np.ndarray, n_times: int) -> None:
+        super().__init__()
+        self.spec, self.n_times = spec, int(n_times)
+        time_res = max(2, min(spec.time_res, self.n_times))
+        self.field = CanonicalField(list(spec.plane_res), time_res, spec.features, spec.hidden)
+        self.deform = DeformField(spec.deform_res, time_res, spec.deform_features)
+        lo, hi = torch.as_tensor(box_lo, dtype=torch.float32), torch.as_tensor(box_hi, dtype=torch.float32)
+        self.register_buffer("centre", (lo + hi) / 2)
+        self.register_buffer("radius", ((hi - lo).max() / 2).reshape(()))
+
+    def normalise(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.centre) / self.radius
+
+    def time_coord(self, views: torch.Tensor) -> torch.Tensor:
+        """View indices [n] -> time in [-1, 1] (view 0, the canonical frame, is -1)."""
+        return views.float() * (2.0 / max(self.n_times - 1, 1)) - 1.0
+
+    def offset(self, x_sk: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
+        """Residual deformation [n, 3] (metres) of skeleton-canonicalised points [n, 3] at views [n]."""
+        return self.deform(self.normalise(x_sk), self.time_coord(views))
+
+    def canonical(self, x_c: torch.Tensor, views: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Canonical points [n, 3] at the times of views [n] -> density [n] (1/m), rgb [n, 3]."""
+        return self.field(self.normalise(x_c), self.time_coord(views))
+
+    def planes(self):
+        return self.field.planes() + self.deform.planes()
+
+
+def render_rays(
+    model: NeRF4D,
+    warp: SkeletonWarp,
+    grid: Grid,
+    occupancy: torch.Tensor,
+    origins: torch.Tensor,
+    dirs: torch.Tensor,
+    near: torch.Tensor,
+    far: torch.Tensor,
+    views: torch.Tensor,
+    samples: int,
+    generator: torch.Generator | None = None,
+    with_colour: bool = True,
+) -> dict[str, torch.Tensor]:
+    """Volume render rays of V views, R rays each, black background.
+
+    Args:
+        origins, dirs: [V, R, 3]; a point at camera depth s is origin + s * dir (dir has camera z = 1).
+        near, far: [V, R] depth range (from the hull); views: [V] view indices.
+        generator: stratified jitter of the samples when given (training), mid-points otherwise.
+
+    Returns:
+        rgb [V, R, 3], alpha [V, R], and over the evaluated (in-hull) samples: opacity [m], occluded [m]
+        (1 - transmittance in front, detached), offset [m, 3], x_sk [m, 3], view [m].
+    """
+    V, R, _ = origins.shape
+    assert dirs.shape == (V, R, 3) and near.shape == (V, R) and far.shape == (V, R), (
+        f"dirs {tuple(dirs.shape)}, near {tuple(near.shape)}, far {tuple(far.shape)} vs origins {(V, R, 3)}"
+    )
+    assert views.shape == (V,), f"views {tuple(views.shape)} != [{V}]"
+    S = samples
+    u = torch.rand(V, R, S, generator=generator) if generator is not None else torch.full((V, R, S), 0.5)
+    step = (far - near) / S  # [V, R]
+    s = near[..., None] + (torch.arange(S, dtype=torch.float32) + u) * step[..., None]  # [V, R, S]
+    pts = origins[:, :, None] + s[..., None] * dirs[:, :, None]  # [V, R, S, 3]
+    x_sk = warp.canonicalise(pts.reshape(V, R * S, 3), views).reshape(V, R, S, 3)
+    keep = grid.lookup(occupancy, x_sk)  # [V, R, S]
+    view_of = views[:, None, None].expand(V, R, S)[keep]
+    xk = x_sk[keep]
+    off = model.offset(xk, view_of)
+    if with_colour:
+        sigma, rgb = model.canonical(xk + off, view_of)
+    else:
+        sigma = model.canonical(xk + off, view_of)[0]
+    delta = (step * dirs.norm(dim=-1))[..., None].expand(V, R, S)[keep]  # sample spacing in metres
+    opacity = 1.0 - torch.exp(-sigma * delta)
+    alpha_full = torch.zeros(V, R, S).masked_scatter(keep, opacity)
+    trans = torch.cumprod(torch.cat([torch.ones(V, R, 1), 1.0 - alpha_full[..., :-1] + 1e-10], -1), -1)
+    weights = trans * alpha_full
+    # how much of each evaluated sample is hidden behind what lies in front of it (no gradient through the
+    # front): matter there never shows in this view, so the occlusion loss may empty it without any cost
+    occluded = (1.0 - trans.detach())[keep]
+    out = {"alpha": weights.sum(-1), "opacity": opacity, "occluded": occluded, "offset": off, "x_sk": xk,
+           "view": view_of}
+    if with_colour:
+        rgb_full = torch.zeros(V, R, S, 3).masked_scatter(keep[..., None].expand(V, R, S, 3), rgb)
+        out["rgb"] = (weights[..., None] * rgb_full).sum(-2)
+    return out
+
+
+def save_checkpoint(path: Path, model: NeRF4D, grid: Grid, occupancy: torch.Tensor, meta: dict[str, Any]) -> None:
+    """Networks, normalisation, hull and provenance in one torch file (loadable with weights_only=True)."""
+    doc = {
+        "spec": asdict(model.spec),
+        "state": model.state_dict(),
+        "n_times": model.n_times,
+        "box": [(model.centre - model.radius).tolist(), (model.centre + model.radius).tolist()],
+        "hull": {"lo": grid.lo.tolist(), "voxel": grid.voxel, "shape": list(grid.shape), "occupancy": occupancy},
+        "meta": meta,
+    }
+    torch.save(doc, path)
+
+
+def load_checkpoint(path: Path) -> tuple[NeRF4D, Grid, torch.Tensor, dict[str, Any]]:
+    """Rebuild (model, hull grid, hull occupancy, meta) from `save_checkpoint`'s file."""
+    path = Path(path)
+    if not path.is_file():
+        raise SmagaError(f"{path}: 4D NeRF checkpoint not found (run `smaga nerf4d`)")
+    try:
+        doc = torch.load(path, map_location="cpu", weights_only=True)
+        spec = FieldSpec(**doc["spec"])
+        model = NeRF4D(spec, np.asarray(doc["box"][0]), np.asarray(doc["box"][1]), doc["n_times"])
+        model.load_state_dict(doc["state"])
+        h = doc["hull"]
+        grid = Grid(lo=np.asarray(h["lo"]), voxel=float(h["voxel"]), shape=tuple(h["shape"]))
+    except (KeyError, TypeError, RuntimeError) as err:
+        raise SmagaError(f"{path}: not a smaga 4D NeRF checkpoint ({err})") from None
+    return model.eval(), grid, h["occupancy"].bool(), doc["meta"]

@@ -1,0 +1,76 @@
+"""`smaga nerf4d`: train the 4D NeRF on the `train` split of a prepared subject.
+
+Writes <root>/models/nerf4d/<subject>/: checkpoint.pt (networks, normalisation, visual hull), metrics.json
+(silhouette IoU on the training frames, timings) and live/ (DVCLive training log).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict
+
+import numpy as np
+import torch
+
+from smaga.config import SmagaConfig
+from smaga.errors import SmagaError
+from smaga.io.atomic import atomic_dir
+from smaga.io.subject import PreparedSubject
+from smaga.nerf4d.model import CHECKPOINT, FieldSpec, NeRF4D, save_checkpoint
+from smaga.nerf4d.train import build_hull, load_views, silhouette_iou, train, view_ranges
+from smaga.nerf4d.warp import SkeletonWarp
+
+METRICS = "metrics.json"
+
+
+def field_spec(cfg: SmagaConfig) -> FieldSpec:
+    c = cfg.nerf4d
+    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res, c.deform_features)
+
+
+def run(cfg: SmagaConfig) -> None:
+    from dvclive import Live
+
+    c = cfg.nerf4d
+    subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
+    split = subject.splits().get("train")
+    if split is None or not split.frames:
+        raise SmagaError(f"{subject.root / 'splits.json'}: no `train` split with frames")
+    torch.manual_seed(cfg.seed)
+    np.random.seed(cfg.seed)
+    device = torch.device(cfg.device)
+    if device.type != "cpu":
+        print(f"nerf4d: device {device} requested; the ray sampler runs on CPU tensors, so training stays on CPU")
+    start = time.perf_counter()
+    warp = SkeletonWarp(subject.poses(), split.frames, c.skin_k, c.skin_sigma)
+    views = load_views(subject, warp, split.cameras)
+    grid, occ = build_hull(warp, views, c)
+    near, far = view_ranges(warp, views, grid, occ)
+    t_hull = time.perf_counter() - start
+    box_lo = grid.lo
+    box_hi = grid.lo + np.asarray(grid.shape) * grid.voxel
+    model = NeRF4D(field_spec(cfg), box_lo, box_hi, warp.n_views)
+    out_dir = cfg.paths.models("nerf4d", subject.name)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_dir(out_dir) as tmp:
+        with Live(dir=str(tmp / "live"), dvcyaml=False, save_dvc_exp=False) as live:
+            last = train(model, warp, views, grid, occ, near, far, c, cfg.seed, live=live)
+            t_train = time.perf_counter() - start - t_hull
+            ious = silhouette_iou(model, warp, views, grid, occ, near, far, c.samples, c.iou_stride)
+            live.log_metric("eval/silhouette_iou", float(np.mean(ious)), plot=False)
+        meta = {"subject": subject.name, "frames": warp.frames, "cameras": split.cameras,
+                "skin_k": c.skin_k, "skin_sigma": c.skin_sigma, "seed": cfg.seed, "config": asdict(c)}
+        save_checkpoint(tmp / CHECKPOINT, model, grid, occ, meta)
+        metrics = {
+            "silhouette_iou_mean": float(np.mean(ious)),
+            "silhouette_iou_min": float(np.min(ious)),
+            "iou_frames": len(ious),
+            "hull_voxels": int(occ.sum()),
+            "final_losses": last,
+            "seconds": {"hull": t_hull, "train": t_train, "total": time.perf_counter() - start},
+            "threads": cfg.threads,
+        }
+        (tmp / METRICS).write_text(json.dumps(metrics, indent=1))
+    print(f"nerf4d: {subject.name}: silhouette IoU {metrics['silhouette_iou_mean']:.3f}, "
+          f"{metrics['seconds']['total']:.0f} s")

@@ -1,0 +1,202 @@
+"""Training data, the visual hull, ray batches, losses and the optimisation loop of the 4D NeRF."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from scipy import ndimage
+from tqdm import tqdm
+
+from smaga.errors import SmagaError
+from smaga.io.subject import Camera, PreparedSubject
+from smaga.nerf4d.config import NeRF4DConfig
+from smaga.nerf4d.hull import Grid, carve, depth_ranges
+from smaga.nerf4d.model import NeRF4D, render_rays
+from smaga.nerf4d.warp import SkeletonWarp
+
+_GROUND_SLACK = 0.05  # metres below z = 0 kept in the canonical box (feet, anti-aliased soles)
+
+
+@dataclass
+class Views:
+    """The training views: one (camera, frame) pair each; `times` index the warp's frames."""
+
+    cams: list[Camera]  # [V]
+    times: torch.Tensor  # [V] long
+    rgb: torch.Tensor  # [V, H, W, 3] sRGB in [0, 1]
+    mask: torch.Tensor  # [V, H, W] in [0, 1]
+    origins: torch.Tensor  # [V, 3] camera centres
+    dirs: torch.Tensor  # [V, H*W, 3] pixel rays with camera z = 1 (depth parametrisation)
+
+    def __len__(self) -> int:
+        return len(self.cams)
+
+
+def pixel_dirs(cam: Camera) -> tuple[torch.Tensor, torch.Tensor]:
+    """Camera centre [3] and world ray directions [H*W, 3] with unit camera depth, pixel centres at +0.5."""
+    v, u = np.mgrid[0 : cam.height, 0 : cam.width] + 0.5
+    pix = np.stack([u, v, np.ones_like(u)], -1).reshape(-1, 3) @ np.linalg.inv(cam.K).T
+    R, t = cam.w2c[:3, :3], cam.w2c[:3, 3]
+    return torch.as_tensor(-R.T @ t, dtype=torch.float32), torch.as_tensor(pix @ R, dtype=torch.float32)
+
+
+def load_views(subject: PreparedSubject, warp: SkeletonWarp, cameras: list[str]) -> Views:
+    """Every (camera, frame) of the training split, frames in the warp's order."""
+    all_cams = subject.cameras()
+    missing = [c for c in cameras if c not in all_cams]
+    if missing:
+        raise SmagaError(f"{subject.root / 'cameras.json'}: training cameras {missing} not defined")
+    cams, times, rgb, mask, origins, dirs = [], [], [], [], [], []
+    for cam in cameras:
+        o, d = pixel_dirs(all_cams[cam])
+        for i, t in enumerate(warp.frames):
+            cams.append(all_cams[cam])
+            times.append(i)
+            rgb.append(subject.frame(cam, t))
+            m = subject.mask(cam, t)
+            if m.shape != rgb[-1].shape[:2]:
+                raise SmagaError(f"{subject.root}/masks/{cam}/{t:05d}.png: size {m.shape} != frame {rgb[-1].shape[:2]}")
+            mask.append(m)
+            origins.append(o)
+            dirs.append(d)
+    if len({r.shape for r in rgb}) != 1:
+        raise SmagaError(f"{subject.root}/frames: training frames differ in size ({sorted({r.shape for r in rgb})})")
+    return Views(cams, torch.as_tensor(times), torch.as_tensor(np.stack(rgb)), torch.as_tensor(np.stack(mask)),
+                 torch.stack(origins), torch.stack(dirs))
+
+
+def build_hull(warp: SkeletonWarp, views: Views, cfg: NeRF4DConfig) -> tuple[Grid, torch.Tensor]:
+    """Canonical box around the canonical skeleton, carved by the masks; returns the grid and [X, Y, Z] bool."""
+    j = warp.joints_c.numpy().astype(np.float64)
+    lo, hi = j.min(0) - cfg.bbox_margin, j.max(0) + cfg.bbox_margin
+    lo[2] = max(lo[2], -_GROUND_SLACK)
+    grid = Grid.around(lo, hi, cfg.hull_resolution)
+    x = grid.centres()
+    w = warp.canonical_weights(x)
+    occ = carve(lambda v: warp.forward(x, int(views.times[v]), w), views.cams, views.mask.numpy(),
+                cfg.hull_min_fraction, cfg.hull_dilate_px)
+    # one voxel of slack so nearest-voxel lookups never clip a surface lying on the hull's boundary
+    occ = ndimage.binary_dilation(occ.reshape(grid.shape).numpy(), iterations=1)
+    if not occ.any():
+        raise SmagaError("nerf4d: the visual hull is empty (masks and skeleton disagree: check poses.npz and masks)")
+    return grid, torch.as_tensor(occ)
+
+
+def view_ranges(warp: SkeletonWarp, views: Views, grid: Grid, occ: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """near, far [V, H*W] depth range of the hull in every view (near > far where the hull is absent)."""
+    x = grid.centres()[occ.flatten()]
+    w = warp.canonical_weights(x)
+    near, far = depth_ranges(lambda v: warp.forward(x, int(views.times[v]), w), views.cams,
+                             radius=grid.voxel * math.sqrt(3) / 2)
+    return near.flatten(1), far.flatten(1)
+
+
+def ray_pools(views: Views, near: torch.Tensor, far: torch.Tensor) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
+    """Per view: foreground pixels and background pixels that the hull covers (the only rays that matter)."""
+    valid = near < far
+    m = views.mask.flatten(1)
+    fg = [torch.nonzero(valid[v] & (m[v] >= 0.5)).flatten() for v in range(len(views))]
+    bg = [torch.nonzero(valid[v] & (m[v] < 0.5)).flatten() for v in range(len(views))]
+    return fg, bg
+
+
+def sample_rays(fg, bg, cfg: NeRF4DConfig, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
+    """views [Vb] and pixel indices [Vb, R]: (1 - bg_fraction) foreground rays, the rest background."""
+    usable = torch.as_tensor([v for v in range(len(fg)) if len(fg[v]) + len(bg[v]) > 0])
+    Vb = min(cfg.views_per_batch, len(usable))
+    views = usable[torch.randperm(len(usable), generator=gen)[:Vb]]
+    R = max(cfg.rays // Vb, 1)
+    pix = []
+    for v in views.tolist():
+        n_bg = R if len(fg[v]) == 0 else (0 if len(bg[v]) == 0 else int(round(R * cfg.bg_fraction)))
+        parts = [pool[torch.randint(len(pool), (n,), generator=gen)] for pool, n in ((fg[v], R - n_bg), (bg[v], n_bg)) if n]
+        pix.append(torch.cat(parts))
+    return views, torch.stack(pix)
+
+
+def gather_rays(views: Views, vids: torch.Tensor, pix: torch.Tensor, near: torch.Tensor, far: torch.Tensor):
+    """origins, dirs [Vb, R, 3], near, far [Vb, R], targets rgb [Vb, R, 3] and mask [Vb, R]."""
+    Vb, R = pix.shape
+    o = views.origins[vids][:, None].expand(Vb, R, 3)
+    d = torch.gather(views.dirs[vids], 1, pix[..., None].expand(Vb, R, 3))
+    rgb = torch.gather(views.rgb[vids].flatten(1, 2), 1, pix[..., None].expand(Vb, R, 3))
+    mask = torch.gather(views.mask[vids].flatten(1), 1, pix)
+    return o, d, torch.gather(near[vids], 1, pix), torch.gather(far[vids], 1, pix), rgb, mask
+
+
+def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg: NeRF4DConfig,
+           gen: torch.Generator) -> dict[str, torch.Tensor]:
+    """Named loss terms (already weighted) of one batch; `total` is their sum."""
+    zero = rgb.sum() * 0.0
+    terms = {
+        "rgb": cfg.w_rgb * (out["rgb"] - rgb).pow(2).mean(),
+        "alpha": cfg.w_alpha * (out["alpha"] - mask).pow(2).mean(),
+        "sparsity": cfg.w_sparsity * out["opacity"].mean() if out["opacity"].numel() else zero,
+        "occlusion": cfg.w_occlusion * (out["opacity"] * out["occluded"]).mean() if out["opacity"].numel() else zero,
+        "deform": cfg.w_deform * out["offset"].pow(2).sum(-1).mean() if out["offset"].numel() else zero,
+        "tv": cfg.w_tv * sum(p.tv() for p in model.planes()),
+        "time_smooth": cfg.w_time_smooth * sum(p.time_smoothness() for p in model.planes()),
+        "time_l1": cfg.w_time_l1 * sum(p.time_l1() for p in model.field.planes()),
+    }
+    x = out["x_sk"]
+    if x.numel():
+        # the canonical frame is view 0 by definition: its residual must vanish wherever the hull has matter
+        pick = torch.randint(x.shape[0], (min(4096, x.shape[0]),), generator=gen)
+        canon = model.offset(x[pick], torch.zeros(len(pick), dtype=torch.long))
+        terms["deform_canonical"] = cfg.w_deform_canonical * canon.pow(2).sum(-1).mean()
+    terms["total"] = sum(terms.values())
+    return terms
+
+
+def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torch.Tensor, near: torch.Tensor,
+          far: torch.Tensor, cfg: NeRF4DConfig, seed: int, live=None) -> dict[str, float]:
+    """Optimise the model in place; returns the last logged loss terms."""
+    fg, bg = ray_pools(views, near, far)
+    if not any(len(f) for f in fg):
+        raise SmagaError("nerf4d: no foreground pixel of any training frame lies inside the visual hull")
+    gen = torch.Generator().manual_seed(seed)
+    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-15)
+    last: dict[str, float] = {}
+    bar = tqdm(range(cfg.iterations), desc="nerf4d", unit="it", mininterval=2.0)
+    for it in bar:
+        frac = it / max(cfg.iterations - 1, 1)
+        for g in opt.param_groups:
+            g["lr"] = cfg.lr * (cfg.lr_final_ratio + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
+        vids, pix = sample_rays(fg, bg, cfg, gen)
+        o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
+        out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[vids], cfg.samples, generator=gen)
+        terms = losses(model, out, rgb, mask, cfg, gen)
+        opt.zero_grad(set_to_none=True)
+        terms["total"].backward()
+        opt.step()
+        if it % cfg.log_every == 0 or it == cfg.iterations - 1:
+            last = {k: float(v) for k, v in terms.items()}
+            last["psnr"] = -10 * math.log10(max(float((out["rgb"] - rgb).pow(2).mean()), 1e-10))
+            bar.set_postfix(loss=f"{last['total']:.4f}", psnr=f"{last['psnr']:.1f}")
+            if live is not None:
+                for k, v in last.items():
+                    live.log_metric(f"train/{k}", v)
+                live.next_step()
+    return last
+
+
+@torch.no_grad()
+def silhouette_iou(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torch.Tensor,
+                   near: torch.Tensor, far: torch.Tensor, samples: int, stride: int, chunk: int = 8192) -> list[float]:
+    """IoU of rendered alpha (> 0.5) against the mask (>= 0.5) for every `stride`-th training view."""
+    ious = []
+    for v in range(0, len(views), max(stride, 1)):
+        pix = torch.nonzero(near[v] < far[v]).flatten()
+        alpha = torch.zeros(near.shape[1])
+        for s in range(0, len(pix), chunk):
+            p = pix[s : s + chunk][None]
+            o, d, n, f, _, _ = gather_rays(views, torch.tensor([v]), p, near, far)
+            out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[v : v + 1], samples, with_colour=False)
+            alpha[p[0]] = out["alpha"][0]
+        a, m = alpha > 0.5, views.mask[v].flatten() >= 0.5
+        union = int((a | m).sum())
+        ious.append(float((a & m).sum()) / union if union else 1.0)
+    return ious

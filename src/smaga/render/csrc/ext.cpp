@@ -1,0 +1,9 @@
+// Python bindings of the CPU rasterizer (loaded lazily by smaga.render._backend).
+#include "common.h"
+
+PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {
+  m.doc() = "smaga CPU Gaussian rasterizer: tile binning, forward, hand-written backward";
+  m.def("bin_tiles", &smaga::bin_tiles, "tile binning (front to back)");
+  m.def("rasterize_forward", &smaga::rasterize_forward, "alpha compositing, forward");
+  m.def("rasterize_backward", &smaga::rasterize_backward, "alpha compositing, backward");
+}

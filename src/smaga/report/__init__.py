@@ -1,0 +1,1 @@
+"""`smaga report`: the self-contained HTML comparison of the evaluated methods (docs/evaluation.md)."""

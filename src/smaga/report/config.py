@@ -1,0 +1,18 @@
+"""Schema of the `report` stage (the methods and their order come from `evaluate.methods`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class ReportConfig:
+    """What the self-contained `<root>/reports/index.html` shows."""
+
+    subjects: list[str] = field(default_factory=list)  # subjects on the page; empty: only `subject.name`
+    compare_split: str = "test_pose"  # split of the side-by-side stills and the animation (its first camera)
+    stills: int = 4  # side-by-side frames, evenly spaced over the compare split
+    anim_frames: int = 32  # at most this many frames in the animated comparison (evenly subsampled)
+    anim_fps: float = 10.0  # playback rate of the animated comparison
+    error_gain: float = 4.0  # error panels show |render - gt| times this (clipped to 1)
+    frame_height: int = 160  # frames are enlarged by an integer nearest-neighbour factor to about this height

@@ -1,0 +1,79 @@
+"""Schema of the `train-smad` stage (conf/smad/*.yaml). Each ablation of the paper is one field here.
+
+Paper rows -> fields (the defaults are the full model, rows A4 / B4 / C4):
+    A0 base (vanilla GNN + pose deformation)  physics_reg=false adaptive_stiffness=false edge_features=false
+                                              latent_code=false
+    A1 + physical finite-difference reg.      physics_reg=true
+    A2 + adaptive spring stiffness k_ij       adaptive_stiffness=true (needs physics_reg)
+    A3 + message passing with edge features   edge_features=true
+    A4 full (+ latent code z_i)               latent_code=true
+    B0 w/o velocity encoding                  tau_v=0;  B1-B4: tau_v in {1, 3, 7, 11}
+    C0 w/o SMAD                               deformer=none (canonical nodes driven by the skeleton only)
+    C1-C4 node count M                        graph.n_nodes
+    MLP autoregressive deformer               deformer=mlp
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+
+@dataclass
+class ModelConfig:
+    """Sizes of the encode-process-decode network (GNS / MeshGraphNets style)."""
+
+    latent: int = 48  # width of node and edge latents and of every hidden layer
+    mlp_layers: int = 2  # hidden layers per MLP
+    steps: int = 4  # message-passing (or, for deformer=mlp, residual node-MLP) steps, unshared weights
+    pose_window: int = 4  # tau: frames Theta_{t-tau+1..t} embedded into e_i
+    pose_latent: int = 16  # width of the pose embedding e_i
+    latent_code: int = 16  # width of the learnable per-node code z_i (used when latent_code=true)
+
+
+@dataclass
+class PhysicsConfig:
+    """The mass-spring-damper prior of A1/A2 (initial values; all are learned)."""
+
+    frequency_hz: float = 2.0  # initial natural frequency of the pin and edge springs
+    damping_ratio: float = 0.3  # initial damping ratio zeta: gamma = 2 zeta omega
+
+
+@dataclass
+class TrainConfig:
+    """Truncated backpropagation through rollout windows (HOOD / GNS recipe)."""
+
+    iterations: int = 1500  # optimiser steps, one rollout window each
+    window_start: int = 1  # curriculum: window length at the first iteration
+    window_end: int = 8  # ... growing linearly to this length
+    window_ramp: float = 0.5  # fraction of `iterations` over which the window grows
+    lr: float = 1e-3  # Adam learning rate of the networks
+    lr_appearance: float = 5e-3  # Adam learning rate of latent codes, skinning logits and physics params
+    lr_decay: float = 0.1  # final / initial learning rate (exponential schedule)
+    grad_clip: float = 1.0  # max global gradient norm
+    noise_std: float = 0.02  # random-walk noise on the velocity history, in units of the velocity std
+    checkpoint_every: int = 250  # iterations between checkpoints (resume picks up the latest)
+    log_every: int = 10  # iterations between DVCLive log lines
+
+
+@dataclass
+class SmadConfig:
+    """SMAD: GNN deformer over the Gaussian graph with velocity encoding and second-order rollout."""
+
+    method: str = "smad"  # name of this variant's folders: models/<method>/<subject>, data/renders/<subject>/<method>
+    deformer: str = "gnn"  # gnn (SMAD) | mlp (autoregressive MLP, no message passing) | none (C0)
+    tau_v: int = 11  # velocity history length; 0 = no velocity encoding (B0)
+    physics_reg: bool = True  # A1: finite-difference mass-spring-damper regulariser L_fd
+    adaptive_stiffness: bool = True  # A2: per-edge k_ij and per-node pin/damping instead of global scalars
+    edge_features: bool = True  # A3: messages see relative displacement, rest length, strain (and k_ij)
+    latent_code: bool = True  # A4: decoder U_psi(z_i, h_i) with a learnable code z_i per node
+    learn_skinning: bool = True  # optimise the nodes' skinning weights of the driving motion
+    integrator: str = "semi_implicit"  # semi_implicit (v then x, symplectic) | explicit (x with old v)
+    max_residual: float = 0.3  # metres: soft cap on a node's offset from its driving position (stability)
+    bone_k: int = 4  # bones per node in the initial skinning weights (smaga.body.bone_weights)
+    bone_sigma: float = 0.1  # metres: falloff of the initial skinning weights
+    lambda_iso: float = 0.1  # paper's weight of L_iso
+    lambda_damp: float = 0.01  # paper's weight of L_damp
+    lambda_fd: float = 0.1  # weight of the A1 regulariser (ours; the paper gives none)
+    model: ModelConfig = field(default_factory=ModelConfig)
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)

@@ -1,0 +1,62 @@
+"""L_SMAD = L_RGB + lambda_iso L_iso + lambda_damp L_damp (+ lambda_fd L_fd for A1), as a dict of named terms.
+
+Scale conventions (ours; the paper gives sums without units): every term is a mean, so its weight does not
+change with M, E or the window length; L_iso is measured in units of the median rest edge length and L_damp
+and L_fd in units of the driving motion's velocity and acceleration std, so the paper's weights (0.1, 0.01)
+act on O(1) quantities.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+from smaga.smad.config import SmadConfig
+from smaga.smad.rollout import Rollout
+from smaga.smad.simulator import Smad
+
+
+def rgb_l1(pred: Tensor, target: Tensor) -> Tensor:
+    """Mean absolute error of images [..., H, W, 3]."""
+    assert pred.shape == target.shape, f"pred {tuple(pred.shape)} != target {tuple(target.shape)}"
+    return (pred - target).abs().mean()
+
+
+def iso_loss(y: Tensor, senders: Tensor, receivers: Tensor, rest_lengths: Tensor, scale: float) -> Tensor:
+    """mean_(i,j) ((|x_i - x_j| - L_ij) / scale)^2 over edges; y [M, 3], rest_lengths [E]."""
+    assert y.ndim == 2 and y.shape[1] == 3, f"y {tuple(y.shape)} != [M, 3]"
+    length = (y[senders] - y[receivers]).norm(dim=-1)
+    return (((length - rest_lengths) / scale) ** 2).mean()
+
+
+def damp_loss(u: Tensor, vel_std: float) -> Tensor:
+    """mean_i |v_i / vel_std|^2 of the residual velocities u [M, 3]."""
+    return ((u / vel_std) ** 2).sum(-1).mean()
+
+
+def fd_loss(accel: Tensor, target: Tensor, acc_std: float) -> Tensor:
+    """mean_i |(a_i - a_msd_i) / acc_std|^2: the network's acceleration against the mass-spring-damper prior."""
+    assert accel.shape == target.shape, f"accel {tuple(accel.shape)} != target {tuple(target.shape)}"
+    return (((accel - target) / acc_std) ** 2).sum(-1).mean()
+
+
+def regularisers(sim: Smad, ro: Rollout) -> dict[str, Tensor]:
+    """L_iso and L_damp over the output frames' states, L_fd over the integrated steps (when A1 is on)."""
+    cfg, s = sim.cfg, sim.stats
+    out_steps = [(st, ev) for st, ev in ro.steps if st.frame in ro.frames]
+    iso = torch.stack([iso_loss(ev.y, sim.senders, sim.receivers, sim.rest_lengths, s.edge_scale)
+                       for _, ev in out_steps]).mean()
+    damp = torch.stack([damp_loss(st.u, s.vel_std) for st, _ in out_steps]).mean()
+    terms = {"iso": iso, "damp": damp}
+    if cfg.physics_reg and ro.integrated:
+        terms["fd"] = torch.stack([fd_loss(ev.accel, sim.fd_target(st, ev), s.acc_std)
+                                   for st, ev in ro.steps[: ro.integrated]]).mean()
+    return terms
+
+
+def total_loss(cfg: SmadConfig, rgb: Tensor, reg: dict[str, Tensor]) -> dict[str, Tensor]:
+    """All named terms plus `total`, weighted by the config."""
+    total = rgb + cfg.lambda_iso * reg["iso"] + cfg.lambda_damp * reg["damp"]
+    if "fd" in reg:
+        total = total + cfg.lambda_fd * reg["fd"]
+    return {"rgb": rgb, **reg, "total": total}

@@ -1,0 +1,249 @@
+"""SMAD's learned simulator: features, normalisation, the GNN core, integration and the node decoder U_psi.
+
+The core (`graph_network.GraphNetwork`) knows graphs only; this module turns a rollout state and the driving
+motion into node/edge features, turns the core's normalised output back into an acceleration (the inverse of
+the normalisation sits next to the decoder call, as in LTS `learned_simulator.py`), integrates, and decodes the
+rendered Gaussians. Frame of the dynamics, base motion and rollout start: docs/smad.md.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields, replace
+
+import torch
+from torch import Tensor, nn
+
+from smaga.errors import SmagaError
+from smaga.graph.build import Graph
+from smaga.smad.config import SmadConfig
+from smaga.smad.driving import Driving, from_root, node_positions, node_rotations, to_root
+from smaga.smad.features import PoseEmbedding, pose_window, push_velocity
+from smaga.smad.graph_network import GraphNetwork, mlp, zero_last_linear
+
+SH_C0 = 0.28209479177387814  # degree-0 spherical-harmonics constant: rgb = 0.5 + SH_C0 * f_dc
+N_GLOBALS = 9  # omega, root acceleration, gravity direction (Driving.globals)
+N_APPEARANCE = 11  # decoder outputs: d colour (3), d opacity logit (1), d log-scale (3), d quaternion (4)
+
+
+@dataclass
+class Stats:
+    """Normalisation statistics, measured on the driving motion of the training sequences."""
+
+    vel_std: float  # std of node driving velocities in the root frame (m/s): velocity history scale
+    acc_std: float  # std of node driving accelerations in the root frame (m/s^2): input and output scale
+    omega_std: float  # std of the root angular velocity (rad/s)
+    root_acc_std: float  # std of the root linear acceleration (m/s^2)
+    edge_scale: float  # median rest edge length (m)
+    extent: float  # radius of the node cloud around its centroid (m)
+
+    def as_dict(self) -> dict[str, float]:
+        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
+
+
+@dataclass
+class State:
+    """Rollout state at one frame of a sequence, all in the root frame of that frame."""
+
+    r: Tensor  # [M, 3] residual offset from the driving position (m)
+    u: Tensor  # [M, 3] residual velocity (m/s)
+    hist: Tensor  # [M, tau_v, 3] finite-difference residual velocities, newest first
+    frame: int  # frame index within the sequence
+
+    def detach(self) -> "State":
+        return replace(self, r=self.r.detach(), u=self.u.detach(), hist=self.hist.detach())
+
+
+@dataclass
+class Evaluation:
+    accel: Tensor  # [M, 3] residual acceleration (m/s^2, root frame)
+    h: Tensor  # [M, latent] processed node latents h^l_i
+    y: Tensor  # [M, 3] node positions in the root frame (driving + residual)
+    a_drv: Tensor  # [M, 3] driving acceleration of the nodes in the root frame (constant input)
+
+
+@dataclass
+class NodeGaussians:
+    """Rendered primitives of one frame (world space)."""
+
+    means: Tensor  # [M, 3]
+    quats: Tensor  # [M, 4] w x y z
+    scales: Tensor  # [M, 3] standard deviations
+    opacities: Tensor  # [M] in (0, 1)
+    colours: Tensor  # [M, 3] linear RGB of the SH degree-0 term
+
+
+def check_config(cfg: SmadConfig) -> None:
+    """Raise SmagaError naming the field when options contradict each other."""
+    if cfg.deformer not in ("gnn", "mlp", "none"):
+        raise SmagaError(f"smad.deformer: '{cfg.deformer}' is not one of gnn, mlp, none")
+    if cfg.integrator not in ("semi_implicit", "explicit"):
+        raise SmagaError(f"smad.integrator: '{cfg.integrator}' is not one of semi_implicit, explicit")
+    if cfg.tau_v < 0:
+        raise SmagaError(f"smad.tau_v: {cfg.tau_v} < 0")
+    if cfg.adaptive_stiffness and not cfg.physics_reg:
+        raise SmagaError("smad.adaptive_stiffness: needs smad.physics_reg (A2 builds on A1)")
+    if cfg.edge_features and cfg.deformer != "gnn":
+        raise SmagaError(f"smad.edge_features: only the gnn deformer passes messages (deformer={cfg.deformer})")
+    if cfg.deformer == "none" and (cfg.physics_reg or cfg.tau_v):
+        raise SmagaError("smad.deformer=none (C0) has no dynamics: set physics_reg=false and tau_v=0")
+    if cfg.max_residual <= 0:
+        raise SmagaError(f"smad.max_residual: {cfg.max_residual} <= 0")
+
+
+def soft_cap(r: Tensor, max_norm: float) -> Tensor:
+    """Rescale rows of r [M, 3] to norm max_norm * tanh(|r| / max_norm): identity at 0, never beyond the cap."""
+    n = r.norm(dim=-1, keepdim=True)
+    safe = n.clamp_min(1e-12)
+    return torch.where(n > 1e-12, r * (max_norm * torch.tanh(safe / max_norm) / safe), r)
+
+
+class Smad(nn.Module):
+    """The deformer of one subject: graph buffers, statistics, networks, per-node codes and physics parameters."""
+
+    def __init__(self, cfg: SmadConfig, graph: Graph, x_rest: Tensor, init_weights: Tensor, stats: Stats,
+                 generator: torch.Generator) -> None:
+        super().__init__()
+        check_config(cfg)
+        self.cfg, self.stats = cfg, stats
+        M, J = init_weights.shape
+        assert x_rest.shape == (M, 3), f"x_rest {tuple(x_rest.shape)} != ({M}, 3)"
+        assert len(graph.nodes) == M, f"graph has {len(graph.nodes)} nodes, weights {M}"
+        f32 = dict(dtype=torch.float32)
+        n = graph.nodes
+        for name, arr in (("x_rest", x_rest), ("senders", torch.as_tensor(graph.senders)),
+                          ("receivers", torch.as_tensor(graph.receivers)),
+                          ("adjacency", torch.as_tensor(graph.adjacency, **f32)),
+                          ("rest_lengths", torch.as_tensor(graph.rest_lengths, **f32)),
+                          ("base_dc", torch.as_tensor(n.colours_dc, **f32)),
+                          ("base_opacity", torch.as_tensor(n.opacity_logit, **f32)),
+                          ("base_log_scales", torch.as_tensor(n.log_scales, **f32)),
+                          ("base_quats", torch.as_tensor(n.quats, **f32)),
+                          ("centre", x_rest.mean(0))):
+            self.register_buffer(name, arr.clone())
+        logits = torch.log(init_weights.clamp_min(1e-4))
+        self.skin_logits = nn.Parameter(logits) if cfg.learn_skinning else None
+        if self.skin_logits is None:
+            self.register_buffer("fixed_weights", init_weights.clone())
+        m = cfg.model
+        self.pose_embed = PoseEmbedding(J, m.pose_window, N_GLOBALS, m.latent, m.pose_latent, m.mlp_layers)
+        self.edge_in = (8 + int(cfg.adaptive_stiffness)) if cfg.edge_features else 0
+        node_in = 9 + 3 * cfg.tau_v + m.pose_latent
+        steps = 0 if cfg.deformer == "none" else m.steps
+        self.core = GraphNetwork(node_in, self.edge_in, m.latent, m.mlp_layers, steps, 3,
+                                 message_passing=cfg.deformer == "gnn")
+        code = m.latent_code if cfg.latent_code else 0
+        self.codes = nn.Parameter(0.1 * torch.randn(M, code, generator=generator)) if code else None
+        self.appearance = mlp(m.latent + code, m.latent, N_APPEARANCE, m.mlp_layers, layer_norm=False)
+        zero_last_linear(self.appearance)
+        self._init_physics(cfg, M, len(graph.senders))
+
+    def _init_physics(self, cfg: SmadConfig, M: int, E: int) -> None:
+        """log-stiffness and log-damping of the A1 prior: global scalars, or per node / per edge with A2."""
+        if not cfg.physics_reg:
+            self.log_k_pin = self.log_gamma = self.log_k_edge = None
+            return
+        omega = 2 * math.pi * cfg.physics.frequency_hz
+        nm, ne = (M, E) if cfg.adaptive_stiffness else (1, 1)
+        self.log_k_pin = nn.Parameter(torch.full((nm,), math.log(omega**2)))
+        self.log_gamma = nn.Parameter(torch.full((nm,), math.log(2 * cfg.physics.damping_ratio * omega)))
+        self.log_k_edge = nn.Parameter(torch.full((ne,), math.log(omega**2)))
+
+    @property
+    def n_nodes(self) -> int:
+        return self.x_rest.shape[0]
+
+    def network_parameters(self) -> list[nn.Parameter]:
+        return list(self.core.parameters()) + list(self.pose_embed.parameters()) + list(self.appearance.parameters())
+
+    def per_node_parameters(self) -> list[nn.Parameter]:
+        """Codes, skinning logits and physics parameters (their own learning rate)."""
+        return [p for p in (self.codes, self.skin_logits, self.log_k_pin, self.log_gamma, self.log_k_edge)
+                if p is not None]
+
+    def skinning_weights(self) -> Tensor:
+        """[M, J] rows summing to 1."""
+        return torch.softmax(self.skin_logits, -1) if self.skin_logits is not None else self.fixed_weights
+
+    def initial_state(self, frame: int = 0) -> State:
+        """The settled rest state: nodes on their driving positions, at rest (docs/smad.md, rollout start)."""
+        z = self.x_rest.new_zeros(self.n_nodes, 3)
+        return State(r=z, u=z.clone(), hist=self.x_rest.new_zeros(self.n_nodes, self.cfg.tau_v, 3), frame=frame)
+
+    def evaluate(self, drv: Driving, state: State, noise: Tensor | None = None) -> Evaluation:
+        """Run the network on a state: residual acceleration and node latents. noise [M, tau_v, 3] or None."""
+        s, W, t = self.stats, self.skinning_weights(), state.frame
+        frames = torch.clamp(torch.tensor([t - 1, t, t + 1]), 0, drv.n_frames - 1)
+        x3 = node_positions(self.x_rest, W, drv, frames)  # [3, M, 3] world
+        a_drv = (((x3[2] - 2 * x3[1] + x3[0]) / drv.dt**2) @ drv.root_rot[t]).detach()
+        y = to_root(x3[1:2], drv, frames[1:2])[0] + state.r
+        hist = state.hist if noise is None else state.hist + noise
+        g = drv.globals[t]
+        g = torch.cat([g[:3] / s.omega_std, g[3:6] / s.root_acc_std, g[6:]])
+        e = self.pose_embed(pose_window(drv.pose6d, t, self.cfg.model.pose_window), g, W)
+        res_scale = self.cfg.max_residual / 3  # the cap spans about +-3 normalised units
+        nodes = torch.cat([(self.x_rest - self.centre) / s.extent, state.r / res_scale,
+                           hist.reshape(self.n_nodes, -1) / s.vel_std, a_drv / s.acc_std, e], -1)
+        edges = self._edge_features(y, state.r) if self.edge_in else None
+        out, h = self.core(nodes, edges, self.senders, self.receivers, self.adjacency)
+        accel = out * s.acc_std  # inverse of the output normalisation, next to the decoder call
+        if self.cfg.deformer == "none":
+            accel = torch.zeros_like(accel)
+        return Evaluation(accel=accel, h=h, y=y, a_drv=a_drv)
+
+    def _edge_features(self, y: Tensor, r: Tensor) -> Tensor:
+        """[E, 8 (+1)]: displacement, length, strain, residual difference (all / edge_scale) [, log k_ij]."""
+        ell = self.stats.edge_scale
+        d = y[self.senders] - y[self.receivers]
+        length = d.norm(dim=-1, keepdim=True)
+        parts = [d / ell, length / ell, (length - self.rest_lengths[:, None]) / ell,
+                 (r[self.senders] - r[self.receivers]) / ell]
+        if self.cfg.adaptive_stiffness:
+            parts.append((self.log_k_edge - self.log_k_edge.detach().mean())[:, None])
+        return torch.cat(parts, -1)
+
+    def integrate(self, state: State, accel: Tensor, dt: float) -> State:
+        """One Euler step of the residual (root frame), then the stability cap; history gets the FD velocity."""
+        assert accel.shape == state.r.shape, f"accel {tuple(accel.shape)} != {tuple(state.r.shape)}"
+        if self.cfg.integrator == "semi_implicit":
+            u1 = state.u + dt * accel
+            r1 = state.r + dt * u1
+        else:
+            r1 = state.r + dt * state.u
+            u1 = state.u + dt * accel
+        capped = soft_cap(r1, self.cfg.max_residual)
+        # the displacement the cap removed is removed from the velocity too, so v stays the finite difference
+        u1 = u1 + (capped - r1) / dt
+        hist = push_velocity(state.hist, (capped - state.r) / dt)
+        return State(r=capped, u=u1, hist=hist, frame=state.frame + 1)
+
+    def fd_target(self, state: State, ev: Evaluation) -> Tensor:
+        """Acceleration [M, 3] of the mass-spring-damper prior (A1/A2) at a state, root frame.
+
+        a_i = -a_drv_i - k_pin_i r_i - gamma_i v_i + sum_j A_ij k_ij (|d_ij| - L_ij) d_ij / |d_ij|:
+        inertia of the carried frame, a pin spring to the driving position (rigid parts learn a stiff pin),
+        damping of the finite-difference velocity, and edge springs toward the rest lengths.
+        """
+        assert self.log_k_pin is not None, "fd_target needs smad.physics_reg"
+        d = ev.y[self.senders] - ev.y[self.receivers]
+        length = d.norm(dim=-1, keepdim=True).clamp_min(1e-9)
+        k_e = self.log_k_edge.exp()[:, None]
+        f = self.adjacency[:, None] * k_e * (length - self.rest_lengths[:, None]) * d / length
+        springs = torch.zeros_like(ev.y).index_add_(0, self.receivers, f)
+        k_pin, gamma = self.log_k_pin.exp()[:, None], self.log_gamma.exp()[:, None]
+        return -ev.a_drv - k_pin * state.r - gamma * state.u + springs
+
+    def gaussians(self, drv: Driving, state: State, h: Tensor) -> NodeGaussians:
+        """Decode the rendered Gaussians of the state's frame from node latents h [M, latent] (U_psi)."""
+        W, t = self.skinning_weights(), state.frame
+        x_drv = node_positions(self.x_rest, W, drv, torch.tensor([t]))[0]
+        inp = torch.cat([self.codes, h], -1) if self.codes is not None else h
+        delta = self.appearance(inp)
+        local_q = torch.nn.functional.normalize(self.base_quats + delta[:, 7:11], dim=-1)
+        return NodeGaussians(
+            means=x_drv + from_root(state.r, drv, t),
+            quats=node_rotations(W, drv, t, local_q),
+            scales=torch.exp(self.base_log_scales + delta[:, 4:7]),
+            opacities=torch.sigmoid(self.base_opacity + delta[:, 3]),
+            colours=(0.5 + SH_C0 * (self.base_dc + delta[:, :3])).clamp_min(0.0),
+        )

@@ -1,0 +1,54 @@
+"""Renders and deformed node centres of every split, where `evaluate` reads them (docs/conventions.md):
+
+    <root>/data/renders/<subject>/<method>/<split>/<cam>/<t:05d>.png
+    <root>/data/renders/<subject>/<method>/<split>/centres.npy   [F, M, 3] float32, splits.json order
+
+Each split sequence is rolled out from its first frame (a settled rest pose) over every frame up to its last,
+driven only by its poses; strided splits (test_view) keep the frames they list.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from smaga.io.atomic import atomic_dir
+from smaga.io.images import write_image
+from smaga.io.subject import SPLITS, PreparedSubject
+from smaga.smad.data import camera_tensors, clip_of
+from smaga.smad.render_nodes import render_frames
+from smaga.smad.rollout import rollout_sequence
+from smaga.smad.simulator import Smad
+
+
+@torch.no_grad()
+def render_splits(sim: Smad, subject: PreparedSubject, dest: Path, render_cfg: Any, device: str) -> dict[str, int]:
+    """Write every split's renders and centres into `dest` (atomically). Returns frames written per split."""
+    cams = subject.cameras()
+    splits = subject.splits()
+    counts = {}
+    with atomic_dir(dest) as tmp:
+        for name in SPLITS:
+            if name not in splits:
+                continue
+            split = splits[name]
+            vm, K, w, h = camera_tensors(cams, split.cameras, device)
+            centres = []
+            for seq in split.sequences:
+                clip = clip_of(subject, seq, device)
+                frames = rollout_sequence(sim, clip.drv)
+                picked = [frames[t - clip.first] for t in clip.outputs]
+                images = render_frames(picked, vm, K, w, h, render_cfg).clamp(0, 1).cpu().numpy()
+                for k, t in enumerate(clip.outputs):
+                    for c, cam in enumerate(split.cameras):
+                        folder = tmp / name / cam
+                        folder.mkdir(parents=True, exist_ok=True)
+                        write_image(folder / f"{t:05d}.png", images[k, c])
+                centres += [g.means.cpu().numpy() for g in picked]
+            (tmp / name).mkdir(parents=True, exist_ok=True)
+            np.save(tmp / name / "centres.npy", np.stack(centres).astype(np.float32))
+            counts[name] = len(centres)
+    return counts

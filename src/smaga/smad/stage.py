@@ -1,0 +1,99 @@
+"""`smaga train-smad`: train the SMAD deformer of a subject, then render every split from its rest start.
+
+Reads  <root>/data/prepared/<subject>/ and <root>/data/graph/<subject>/graph.npz
+Writes <root>/models/<method>/<subject>/{model.pt, checkpoint.pt, summary.json, live/}
+       <root>/data/renders/<subject>/<method>/<split>/...   (smaga.smad.splits)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import resource
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+
+from smaga.config import SmagaConfig
+from smaga.errors import SmagaError
+from smaga.graph.io import graph_path, load_graph
+from smaga.io.atomic import atomic_file, write_text
+from smaga.io.subject import PreparedSubject
+from smaga.smad.data import build_model, camera_tensors, clip_of, load_targets
+from smaga.smad.simulator import Smad, check_config
+from smaga.smad.splits import render_splits
+from smaga.smad.train import TrainClip, Trainer, fit
+
+
+def render_config(cfg: SmagaConfig) -> Any:
+    """The project's renderer settings (the `render` group, when the root config has one)."""
+    from smaga.render import RenderConfig
+
+    rc = getattr(cfg, "render", None)
+    return rc if rc is not None else RenderConfig()
+
+
+def _digest(*paths: Path) -> str:
+    h = hashlib.sha256()
+    for p in paths:
+        h.update(p.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def fingerprint(cfg: SmagaConfig, inputs: list[Path]) -> str:
+    """Identity of a training run: the SMAD settings, the seed and the input files (checkpoints must match)."""
+    smad = OmegaConf.to_yaml(OmegaConf.structured(cfg.smad))
+    return hashlib.sha256(f"{smad}|{cfg.seed}|{_digest(*inputs)}".encode()).hexdigest()[:16]
+
+
+def train_clips(subject: PreparedSubject, device: str) -> list[TrainClip]:
+    split = subject.splits().get("train")
+    if split is None or not split.sequences:
+        raise SmagaError(f"{subject.root / 'splits.json'}: no train split")
+    cams = subject.cameras()
+    vm, K, w, h = camera_tensors(cams, split.cameras, device)
+    out = []
+    for seq in split.sequences:
+        clip = clip_of(subject, seq, device)
+        if clip.outputs != list(range(clip.first, clip.first + clip.drv.n_frames)):
+            raise SmagaError(f"{subject.root / 'splits.json'}: train sequence '{seq.name}' is not consecutive")
+        out.append(TrainClip(clip, load_targets(subject, split.cameras, clip), vm, K, w, h))
+    return out
+
+
+def save_model(path: Path, sim: Smad, cfg: SmagaConfig) -> None:
+    with atomic_file(path) as tmp:
+        torch.save({"model": sim.state_dict(), "stats": sim.stats.as_dict(),
+                    "smad": OmegaConf.to_container(OmegaConf.structured(cfg.smad))}, tmp)
+
+
+def run(cfg: SmagaConfig) -> None:
+    start = time.perf_counter()
+    check_config(cfg.smad)
+    name, device = cfg.subject.name, cfg.device
+    subject = PreparedSubject(cfg.paths.prepared(name))
+    gpath = graph_path(cfg.paths, name)
+    graph = load_graph(gpath)
+    clips = train_clips(subject, device)
+    sim = build_model(cfg.smad, graph, subject, [c.clip for c in clips], cfg.seed, device)
+    model_dir = cfg.paths.models(cfg.smad.method, name)
+    model_dir.mkdir(parents=True, exist_ok=True)
+    fp = fingerprint(cfg, [gpath, subject.root / "poses.npz", subject.root / "splits.json"])
+    trainer = Trainer(cfg.smad, sim, clips, cfg.seed, render_config(cfg), fp)
+    history = fit(trainer, model_dir / "checkpoint.pt", model_dir / "live")
+    save_model(model_dir / "model.pt", sim, cfg)
+    train_s = time.perf_counter() - start
+    counts = render_splits(sim, subject, cfg.paths.renders(cfg.smad.method, name), render_config(cfg), device)
+    tail = history[-50:]
+    summary = {
+        "iterations": trainer.iteration, "nodes": sim.n_nodes, "edges": int(len(graph.senders)),
+        "train_seconds": round(train_s, 1), "total_seconds": round(time.perf_counter() - start, 1),
+        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "rendered_frames": counts,
+        "final_losses": {k: float(np.mean([h[k] for h in tail])) for k in (tail[0] if tail else {})},
+    }
+    write_text(model_dir / "summary.json", json.dumps(summary, indent=1))

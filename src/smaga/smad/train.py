@@ -1,0 +1,153 @@
+"""Training through rollouts: truncated BPTT over windows growing window_start -> window_end, round-robin over
+the training clips, each clip carrying its own detached rollout state from window to window (HOOD / GNS)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import torch
+from torch import Tensor
+
+from smaga.errors import SmagaError
+from smaga.io.atomic import atomic_file
+from smaga.smad.config import SmadConfig
+from smaga.smad.data import Clip
+from smaga.smad.features import random_walk_noise
+from smaga.smad.losses import regularisers, rgb_l1, total_loss
+from smaga.smad.render_nodes import render_frames
+from smaga.smad.rollout import rollout
+from smaga.smad.simulator import Smad, State
+
+
+@dataclass
+class TrainClip:
+    clip: Clip
+    targets: Tensor  # [T, C, H, W, 3] every frame of the clip from the training cameras
+    viewmats: Tensor  # [C, 4, 4]
+    Ks: Tensor  # [C, 3, 3]
+    width: int
+    height: int
+
+
+def window_length(cfg: SmadConfig, it: int) -> int:
+    """Curriculum: linear growth from window_start to window_end over window_ramp * iterations."""
+    t = cfg.train
+    ramp = max(1, round(t.window_ramp * t.iterations))
+    frac = min(1.0, it / ramp)
+    return max(1, round(t.window_start + frac * (t.window_end - t.window_start)))
+
+
+class Trainer:
+    """Holds the optimisation state (model, optimiser, schedule, per-clip rollout cursors, noise generator)."""
+
+    def __init__(self, cfg: SmadConfig, sim: Smad, clips: list[TrainClip], seed: int, render_cfg: Any,
+                 fingerprint: str) -> None:
+        if not clips:
+            raise SmagaError("train-smad: no training clips")
+        self.cfg, self.sim, self.clips, self.render_cfg, self.fingerprint = cfg, sim, clips, render_cfg, fingerprint
+        t = cfg.train
+        self.optim = torch.optim.Adam([
+            {"params": sim.network_parameters(), "lr": t.lr},
+            {"params": sim.per_node_parameters(), "lr": t.lr_appearance},
+        ])
+        gamma = math.exp(math.log(t.lr_decay) / max(1, t.iterations))
+        self.sched = torch.optim.lr_scheduler.ExponentialLR(self.optim, gamma)
+        self.gen = torch.Generator().manual_seed(seed + 1)
+        self.cursors: list[State] = [sim.initial_state(0) for _ in clips]
+        self.iteration = 0
+
+    def _noise(self) -> Tensor:
+        std = self.cfg.train.noise_std * self.sim.stats.vel_std
+        shape = (self.sim.n_nodes, self.cfg.tau_v, 3)
+        return random_walk_noise(shape, std, self.gen).to(self.sim.x_rest.device)
+
+    def step(self) -> dict[str, float]:
+        """One window of one clip: roll out, render, backpropagate, clip, step. Returns the loss terms."""
+        k = self.iteration % len(self.clips)
+        tc, state = self.clips[k], self.cursors[k]
+        T = tc.clip.drv.n_frames
+        if state.frame >= T - 1:  # the clip is used up: start again from its rest state
+            state = self.sim.initial_state(0)
+        n = min(window_length(self.cfg, self.iteration), T - 1 - state.frame)
+        ro = rollout(self.sim, tc.clip.drv, state, n, include_start=False, noise=self._noise)
+        images = render_frames(ro.gaussians, tc.viewmats, tc.Ks, tc.width, tc.height, self.render_cfg)
+        rgb = rgb_l1(images, tc.targets[ro.frames].to(images.device))
+        losses = total_loss(self.cfg, rgb, regularisers(self.sim, ro))
+        self.optim.zero_grad(set_to_none=True)
+        losses["total"].backward()
+        gnorm = torch.nn.utils.clip_grad_norm_(self.sim.parameters(), self.cfg.train.grad_clip)
+        self.optim.step()
+        self.sched.step()
+        self.cursors[k] = ro.state.detach()
+        self.iteration += 1
+        out = {name: float(v.detach()) for name, v in losses.items()}
+        out.update(grad_norm=float(gnorm), window=float(n))
+        return out
+
+    def state_dict(self) -> dict[str, Any]:
+        return {
+            "fingerprint": self.fingerprint, "iteration": self.iteration, "model": self.sim.state_dict(),
+            "optim": self.optim.state_dict(), "sched": self.sched.state_dict(), "gen": self.gen.get_state(),
+            "cursors": [{"r": c.r, "u": c.u, "hist": c.hist, "frame": c.frame} for c in self.cursors],
+        }
+
+    def load_state_dict(self, sd: dict[str, Any], source: Path) -> None:
+        if sd.get("fingerprint") != self.fingerprint:
+            raise SmagaError(f"{source}: checkpoint of another configuration or input")
+        self.sim.load_state_dict(sd["model"])
+        self.optim.load_state_dict(sd["optim"])
+        self.sched.load_state_dict(sd["sched"])
+        self.gen.set_state(sd["gen"])
+        self.cursors = [State(c["r"], c["u"], c["hist"], int(c["frame"])) for c in sd["cursors"]]
+        self.iteration = int(sd["iteration"])
+
+    def save(self, path: Path) -> None:
+        with atomic_file(path) as tmp:
+            torch.save(self.state_dict(), tmp)
+
+    def try_resume(self, path: Path) -> bool:
+        """Load `path` if it is a checkpoint of this very run; a stale one (other config/input) is ignored."""
+        if not path.is_file():
+            return False
+        try:
+            self.load_state_dict(torch.load(path, weights_only=False), path)
+        except SmagaError:
+            return False
+        return True
+
+
+def fit(trainer: Trainer, checkpoint: Path, live_dir: Path | None, stop_after: int | None = None,
+        progress: bool = True) -> list[dict[str, float]]:
+    """Train to `cfg.train.iterations` (or stop after `stop_after` more, as an interruption would), resuming from
+    `checkpoint` when it belongs to this run. Logs to DVCLive in `live_dir` (None: no log). Returns the history."""
+    from tqdm import tqdm
+
+    t = trainer.cfg.train
+    trainer.try_resume(checkpoint)
+    live = None
+    if live_dir is not None:
+        from dvclive import Live
+
+        live = Live(dir=str(live_dir), dvcyaml=False, save_dvc_exp=False, resume=trainer.iteration > 0)
+    end = t.iterations if stop_after is None else min(t.iterations, trainer.iteration + stop_after)
+    history = []
+    bar = tqdm(total=end, initial=trainer.iteration, disable=not progress, desc="train-smad")
+    while trainer.iteration < end:
+        losses = trainer.step()
+        history.append(losses)
+        bar.update(1)
+        bar.set_postfix(rgb=f"{losses['rgb']:.4f}", win=int(losses["window"]))
+        if live is not None and (trainer.iteration % t.log_every == 0 or trainer.iteration == end):
+            live.step = trainer.iteration  # the iteration, also after a resume
+            for name, value in losses.items():
+                live.log_metric(f"train/{name}", value)
+            live.make_summary()
+        if trainer.iteration % t.checkpoint_every == 0 or trainer.iteration == end:
+            trainer.save(checkpoint)
+    bar.close()
+    if live is not None:
+        live.end()
+    return history

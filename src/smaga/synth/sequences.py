@@ -1,0 +1,68 @@
+"""From a subject preset to simulated sequences: mocap clip -> posed anny body -> simulated garment."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from smaga.body import BodyModel, Motion, load_motion, pose_body, resample, time_scale, with_rest_prefix
+from smaga.synth.cloth import SecondaryMotion, secondary_motion_stat, simulate
+from smaga.synth.config import SubjectConfig, SynthConfig
+from smaga.synth.garment import Garment
+
+
+@dataclass
+class ClipPlan:
+    split: str  # train | test_pose | ood (test_view reuses the train sequences)
+    spec: str  # DeepMimic clip name or .bvh path
+    speed: float  # time scale (>1 = faster)
+
+    @property
+    def name(self) -> str:
+        stem = self.spec.rsplit("/", 1)[-1].removesuffix(".bvh")
+        return f"{self.split}_{stem}" + ("" if self.speed == 1.0 else f"_x{self.speed:g}")
+
+
+@dataclass
+class SimSequence:
+    plan: ClipPlan
+    motion: Motion  # on the body's rig, uniform at the preset fps, rest prefix included
+    body_vertices: np.ndarray  # [T, V, 3] float32
+    body_joints: np.ndarray  # [T, J, 3] float32
+    garment_vertices: np.ndarray  # [T, Vg, 3] float32
+    secondary: SecondaryMotion  # of the hem over the clip part (after the rest prefix)
+
+
+def plan_clips(subject: SubjectConfig) -> list[ClipPlan]:
+    m = subject.motion
+    return (
+        [ClipPlan("train", c, 1.0) for c in m.train]
+        + [ClipPlan("test_pose", c, 1.0) for c in m.test_pose]
+        + [ClipPlan("ood", c, m.ood_speed) for c in m.ood]
+    )
+
+
+def build_motion(plan: ClipPlan, body: BodyModel, synth: SynthConfig) -> Motion:
+    """Retarget, speed up (ood), resample to the preset fps, cut, and prefix the settled rest pose."""
+    motion = load_motion(plan.spec, body)
+    if plan.speed != 1.0:
+        motion = time_scale(motion, plan.speed)
+    motion = resample(motion, synth.fps).cut(synth.max_frames_per_clip)
+    return with_rest_prefix(motion, synth.settle_frames, synth.blend_frames)
+
+
+def simulate_sequence(plan: ClipPlan, body: BodyModel, garment: Garment, subject: SubjectConfig,
+                      synth: SynthConfig) -> SimSequence:
+    motion = build_motion(plan, body, synth)
+    posed = pose_body(body, motion)
+    cloth = simulate(garment, posed.vertices, posed.joints, body.joint_names, synth.fps, synth.substeps,
+                     subject.garment)
+    start = synth.settle_frames + synth.blend_frames
+    stat = secondary_motion_stat(cloth, posed.joints, body.joint_names, synth.fps, garment.hem, start=start)
+    return SimSequence(plan, motion, posed.vertices, posed.joints, cloth, stat)
+
+
+def summary(seq: SimSequence) -> dict:
+    return {"name": seq.plan.name, "clip": seq.plan.spec, "split": seq.plan.split, "speed": seq.plan.speed,
+            "frames": int(seq.motion.num_frames), "secondary_motion": asdict(seq.secondary)}

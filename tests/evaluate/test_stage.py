@@ -1,0 +1,98 @@
+"""`smaga evaluate` end to end on the ball subject with constructed renders."""
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from smaga.cli import run_stage
+from smaga.errors import SmagaError
+from tests.evaluate.workspace import STANDARD, config, exact, make_workspace
+
+
+@pytest.fixture(scope="module")
+def evaluated(ball_subject, tmp_path_factory):
+    root = make_workspace(ball_subject, tmp_path_factory.mktemp("ws"), STANDARD)
+    run_stage("evaluate", config(root))
+    return root
+
+
+def _metrics(root, method):
+    return json.loads((root / "reports" / "metrics" / "ball" / f"{method}.json").read_text())
+
+
+def test_metrics_respond_to_the_perturbation(evaluated):
+    smad, lbs = _metrics(evaluated, "smad"), _metrics(evaluated, "lbs")
+    assert set(smad) == {"train", "test_pose", "test_view", "ood", "protocol"}
+    for split in ("train", "test_pose", "test_view", "ood"):
+        s, b = smad[split], lbs[split]
+        assert s["psnr"] == pytest.approx(100.0) and b["psnr"] < 40  # exact copy vs blurred and late
+        assert s["ssim"] == pytest.approx(1.0) and b["ssim"] < s["ssim"]
+        assert s["lpips_proxy"] == pytest.approx(0.0, abs=1e-12) and b["lpips_proxy"] > 0
+        assert s["motion_error"] == 0.0 and b["motion_error"] > 0 and b["motion_error_p95"] >= b["motion_error"]
+        assert s["garment_error_mm"] == pytest.approx(0.0, abs=1e-3)  # centres are the gt vertices
+        assert 0 < b["garment_error_mm"] <= 50.0 + 1e-3  # shifted by 5 cm: never further than that
+        assert "lpips" not in s  # the lpips package is not installed here: no metric may carry its name
+
+
+def test_protocol_records_the_settings(evaluated):
+    proto = _metrics(evaluated, "lbs")["protocol"]
+    assert proto["background"] == "black" and proto["mask_mode"] == "full" and proto["crop"] == "none"
+    assert proto["resolution"] == {"cam00": [24, 24], "cam01": [24, 24]}
+    assert proto["ssim"]["win_size"] == 11 and proto["ssim"]["gaussian_weights"] is True
+    assert proto["libraries"]["scikit-image"][0].isdigit()
+    assert proto["lpips"] == "not computed"
+
+
+def test_per_frame_tables(evaluated, ball_subject):
+    splits = json.loads((ball_subject / "splits.json").read_text())
+    frames = pd.read_csv(evaluated / "reports" / "metrics" / "ball" / "lbs.frames.csv")
+    n_images = sum(len(s["cameras"]) * sum(len(q["frames"]) for q in s["sequences"]) for s in splits.values())
+    assert len(frames) == n_images
+    assert list(frames.columns) == ["split", "sequence", "cam", "t", "psnr", "ssim", "lpips_proxy", "motion_error"]
+    # the first frame of every sequence has no predecessor: exactly those rows have no motion error
+    n_sequences = sum(len(s["cameras"]) * len(s["sequences"]) for s in splits.values())
+    assert frames["motion_error"].isna().sum() == n_sequences
+    geometry = pd.read_csv(evaluated / "reports" / "metrics" / "ball" / "lbs.geometry.csv")
+    assert len(geometry) == sum(sum(len(q["frames"]) for q in s["sequences"]) for s in splits.values())
+    assert (geometry["body_error_mm"] > 0).all()
+
+
+def test_deterministic(evaluated):
+    first = (evaluated / "reports" / "metrics" / "ball" / "lbs.json").read_bytes()
+    run_stage("evaluate", config(evaluated, "evaluate.methods=[lbs]"))
+    assert (evaluated / "reports" / "metrics" / "ball" / "lbs.json").read_bytes() == first
+
+
+def test_mask_mode_and_crop_change_the_numbers(evaluated):
+    full = _metrics(evaluated, "lbs")
+    out = evaluated / "masked"
+    out.mkdir()
+    (out / "data").symlink_to(evaluated / "data")
+    run_stage("evaluate", config(out, "evaluate.methods=[lbs]", "evaluate.mask_mode=mask", "evaluate.crop=bbox"))
+    masked = _metrics(out, "lbs")
+    assert masked["protocol"]["mask_mode"] == "mask" and masked["protocol"]["crop"] == "bbox+4px"
+    # the empty black background no longer dilutes the error
+    assert masked["test_pose"]["psnr"] < full["test_pose"]["psnr"] - 3
+
+
+def test_missing_method_is_one_error_and_writes_nothing(ball_subject, tmp_path):
+    root = make_workspace(ball_subject, tmp_path, {"smad": (exact, 0.0)})
+    with pytest.raises(SmagaError, match=r"renders/ball/lbs: renders of method 'lbs' not found"):
+        run_stage("evaluate", config(root))
+    assert not (root / "reports").exists()
+
+
+def test_bad_centres_name_the_file(ball_subject, tmp_path):
+    root = make_workspace(ball_subject, tmp_path, {"smad": (exact, 0.0)})
+    np.save(root / "data" / "renders" / "ball" / "smad" / "ood" / "centres.npy", np.zeros((2, 5, 3), np.float32))
+    with pytest.raises(SmagaError, match=r"smad/ood/centres.npy: shape \[2, 5, 3\], expected \[6, N>0, 3\]"):
+        run_stage("evaluate", config(root, "evaluate.methods=[smad]"))
+    assert not (root / "reports").exists()
+
+
+def test_bad_setting_names_the_key(ball_subject, tmp_path):
+    root = make_workspace(ball_subject, tmp_path, {"smad": (exact, 0.0)})
+    with pytest.raises(SmagaError, match="evaluate.mask_mode"):
+        run_stage("evaluate", config(root, "evaluate.methods=[smad]", "evaluate.mask_mode=inside"))

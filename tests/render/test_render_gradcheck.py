@@ -1,0 +1,31 @@
+"""float64 finite-difference check of the hand-written C++ backward (and of the oracle)."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from smaga.bench.scenes import front_camera
+from smaga.render import RenderConfig, render
+
+
+@pytest.mark.parametrize("backend", ["cpp", "torch"])
+def test_gradcheck_float64(cpp_ext, backend):
+    g = torch.Generator().manual_seed(0)
+    n, size = 6, 16
+    viewmat, K = front_camera(size, dtype=torch.float64)
+    means = (torch.randn(n, 3, generator=g, dtype=torch.float64) * 0.15 + torch.tensor([0.0, 0.0, 0.85]))
+    quats = torch.randn(n, 4, generator=g, dtype=torch.float64)
+    scales = 0.05 + 0.05 * torch.rand(n, 3, generator=g, dtype=torch.float64)
+    opac = 0.3 + 0.6 * torch.rand(n, generator=g, dtype=torch.float64)
+    colors = torch.rand(n, 3, generator=g, dtype=torch.float64)
+    bg = torch.tensor([0.3, 0.2, 0.1], dtype=torch.float64)
+    cfg = RenderConfig(backend=backend)
+
+    def fn(means, quats, scales, opac, colors, bg):
+        out = render(means, quats, scales, opac, colors, viewmat, K, size, size, bg, config=cfg)
+        return out.image, out.alpha, out.depth
+
+    inputs = [t.requires_grad_() for t in (means, quats, scales, opac, colors, bg)]
+    assert fn(*inputs)[1].max() > 0.5, "the Gaussians should be on screen"
+    assert torch.autograd.gradcheck(fn, inputs, eps=1e-6, atol=1e-5, rtol=1e-4)

@@ -1,0 +1,103 @@
+"""The deformer's dynamics: driving motion reproduction, Euler against closed forms, losses, boundedness."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+
+from smaga.body.skeleton import skin
+from smaga.smad.features import random_walk_noise
+from smaga.smad.graph_network import GraphNetwork
+from smaga.smad.losses import iso_loss
+from smaga.smad.rollout import rollout, rollout_sequence
+from smaga.smad.simulator import soft_cap
+from tests.smad.synthetic import make_sim, randomise_outputs, small_config, spin_driving
+
+
+def test_untrained_core_outputs_zero():
+    net = GraphNetwork(5, 4, 8, 2, 2, 3)
+    out, h = net(torch.randn(6, 5), torch.randn(4, 4), torch.tensor([0, 1, 2, 3]), torch.tensor([1, 2, 3, 4]),
+                 torch.ones(4))
+    assert torch.equal(out, torch.zeros(6, 3)) and h.shape == (6, 8)
+
+
+def test_zero_initialised_deformer_reproduces_driving_motion():
+    sim, drv = make_sim(), spin_driving(20)
+    frames = rollout_sequence(sim, drv)
+    expected = skin(sim.x_rest, sim.skinning_weights(), drv.transforms)
+    torch.testing.assert_close(torch.stack([g.means for g in frames]), expected, rtol=0, atol=1e-6)
+    for g in frames:  # appearance = the graph's node Gaussians
+        torch.testing.assert_close(g.scales, sim.base_log_scales.exp())
+
+
+@pytest.mark.parametrize("integrator", ["semi_implicit", "explicit"])
+def test_euler_against_closed_form_constant_acceleration(integrator):
+    sim = make_sim(small_config(integrator=integrator, max_residual=1e6))
+    a, dt, n = torch.tensor([0.3, -0.2, 0.1]), 0.05, 12
+    state = sim.initial_state()
+    state.u = state.u + torch.tensor([0.1, 0.0, -0.1])
+    v0 = state.u[0].clone()
+    for _ in range(n):
+        state = sim.integrate(state, a.expand_as(state.r), dt)
+    # semi-implicit: x_n = v0 n dt + a dt^2 n(n+1)/2 ; explicit: x_n = v0 n dt + a dt^2 n(n-1)/2
+    tri = n * (n + 1) / 2 if integrator == "semi_implicit" else n * (n - 1) / 2
+    torch.testing.assert_close(state.r[0], v0 * n * dt + a * dt**2 * tri, rtol=1e-5, atol=1e-6)
+    torch.testing.assert_close(state.u[0], v0 + a * n * dt, rtol=1e-5, atol=1e-6)
+    assert state.frame == n
+
+
+def test_history_holds_finite_difference_velocities():
+    sim = make_sim(small_config(tau_v=3))
+    s0 = sim.initial_state()
+    s1 = sim.integrate(s0, torch.ones_like(s0.r), 0.1)
+    s2 = sim.integrate(s1, torch.ones_like(s0.r), 0.1)
+    torch.testing.assert_close(s2.hist[:, 0], (s2.r - s1.r) / 0.1)
+    torch.testing.assert_close(s2.hist[:, 1], (s1.r - s0.r) / 0.1)
+    assert torch.equal(s2.hist[:, 2], torch.zeros_like(s2.r))
+
+
+def test_soft_cap_is_identity_at_zero_and_bounded():
+    r = torch.tensor([[0.0, 0, 0], [1e-4, 0, 0], [10.0, 5, 0]])
+    c = soft_cap(r, 0.3)
+    assert torch.equal(c[0], r[0]) and torch.allclose(c[1], r[1], rtol=1e-6)
+    assert c.norm(dim=-1).max() <= 0.3
+
+
+def test_iso_zero_at_rest_and_gradient_by_finite_differences():
+    sim = make_sim()
+    x = torch.as_tensor(sim.x_rest, dtype=torch.float64)
+    args = (sim.senders, sim.receivers, sim.rest_lengths.double(), 0.05)
+    assert float(iso_loss(x, *args)) < 1e-12
+    y = (x + 0.01 * torch.randn(x.shape, generator=torch.Generator().manual_seed(0), dtype=torch.float64))
+    assert torch.autograd.gradcheck(lambda p: iso_loss(p, *args), (y.requires_grad_(),))
+
+
+def test_random_walk_noise_variance():
+    n = random_walk_noise((20000, 4, 3), 0.5, torch.Generator().manual_seed(0))
+    var = n.var(dim=(0, 2))
+    torch.testing.assert_close(var[0], torch.tensor(0.25), rtol=0.05, atol=0)  # newest: std^2
+    torch.testing.assert_close(var[3], torch.tensor(0.25 / 4), rtol=0.05, atol=0)  # oldest: one step
+    assert torch.equal(random_walk_noise((3, 0, 3), 0.5, torch.Generator()), torch.zeros(3, 0, 3))
+
+
+def test_long_rollout_stays_finite_and_bounded():
+    """300 frames of a fast spin with a randomly (not trained) weighted, large-output network."""
+    cfg = small_config(max_residual=0.25)
+    sim = make_sim(cfg)
+    randomise_outputs(sim, scale=3.0)
+    drv = spin_driving(300)
+    frames = rollout_sequence(sim, drv)
+    means = torch.stack([g.means for g in frames])
+    drive = skin(sim.x_rest, sim.skinning_weights(), drv.transforms)
+    assert torch.isfinite(means).all()
+    assert (means - drive).norm(dim=-1).max() <= 0.25 + 1e-5
+    assert (means - drive).norm(dim=-1).max() > 0.01  # it did move off the driving motion
+
+
+def test_training_window_outputs_frames_after_the_start():
+    sim, drv = make_sim(), spin_driving(12)
+    start = sim.initial_state(3)
+    ro = rollout(sim, drv, start, 4, include_start=False)
+    assert ro.frames == [4, 5, 6, 7] and ro.integrated == 4 and len(ro.steps) == 5 and ro.state.frame == 7
+    with pytest.raises(AssertionError, match="beyond the sequence"):
+        rollout(sim, drv, start, 9, include_start=False)
