@@ -30,8 +30,8 @@ subject:
     preroll: 2.0
   motion:
     train:
-    - spin
     - dance_a
+    - walk
     test_pose:
     - dance_b
     ood:
@@ -47,6 +47,9 @@ synth:
   substeps: 8
   n_test_views: 3
   test_view_stride: 4
+  margin: 0.06
+  garment_rings: 24
+  garment_segments: 64
   rig: cmu_mb
 extract:
   source: video
@@ -94,28 +97,29 @@ nerf4d:
   hull_min_fraction: 0.85
   hull_dilate_px: 2
   plane_res:
-  - 48
+  - 32
   - 96
-  features: 16
+  features: 8
   hidden: 64
   time_res: 64
-  deform_res: 24
-  deform_features: 8
+  deform_res: 20
   iterations: 2500
-  rays: 2048
+  rays: 1024
   views_per_batch: 16
-  samples: 32
+  samples: 24
   bg_fraction: 0.2
   lr: 0.02
   lr_final_ratio: 0.05
   w_rgb: 1.0
   w_alpha: 1.0
   w_sparsity: 0.002
+  w_occlusion: 0.05
   w_tv: 0.0005
   w_time_smooth: 0.001
   w_time_l1: 0.0005
   w_deform: 0.01
-  w_deform_canonical: 1.0
+  w_deform_tv: 1.0
+  w_deform_time: 1.0
   iou_stride: 1
   log_every: 50
 distill:
@@ -139,13 +143,14 @@ lbs:
     n_init: 8000
     init_opacity: 0.9
     init_scale_factor: 1.0
-    max_gaussians: 30000
+    max_gaussians: 15000
   skinning:
     mode: field
     grid_resolution: 32
     padding: 0.1
     init_temperature: 20.0
     reg_weight: 1.0
+    reg_samples: 2048
   non_rigid:
     enabled: true
     hidden: 64
@@ -173,6 +178,49 @@ lbs:
     lr_skinning: 0.01
     checkpoint_every: 500
     log_every: 20
+graph:
+  n_nodes: 2000
+  k: 8
+  symmetric: true
+  rho_a_scale: 1.0
+smad:
+  method: smad
+  deformer: gnn
+  tau_v: 11
+  physics_reg: true
+  adaptive_stiffness: true
+  edge_features: true
+  latent_code: true
+  learn_skinning: true
+  integrator: semi_implicit
+  max_residual: 0.3
+  bone_k: 4
+  bone_sigma: 0.1
+  lambda_iso: 0.1
+  lambda_damp: 0.01
+  lambda_fd: 0.01
+  model:
+    latent: 48
+    mlp_layers: 2
+    steps: 4
+    pose_window: 4
+    pose_latent: 16
+    latent_code: 16
+  physics:
+    frequency_hz: 2.0
+    damping_ratio: 0.3
+  train:
+    iterations: 1500
+    window_start: 1
+    window_end: 8
+    window_ramp: 0.5
+    lr: 0.001
+    lr_appearance: 0.005
+    lr_decay: 0.1
+    grad_clip: 1.0
+    noise_std: 0.02
+    checkpoint_every: 250
+    log_every: 10
 evaluate:
   methods:
   - smad
@@ -206,3 +254,10 @@ report:
   anim_fps: 10.0
   error_gain: 4.0
   frame_height: 160
+render:
+  backend: auto
+  tile_size: 8
+  mode: classic
+  eps2d: 0.3
+  near_plane: 0.01
+  far_plane: 10000000000.0

@@ -11,6 +11,9 @@ defaults:
   - nerf4d: default
   - distill: default
   - lbs: default
+  - graph: default
+  - smad: default
+  - render: default
   - profile: default
   - override hydra/job_logging: stdout
 

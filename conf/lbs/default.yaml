@@ -6,13 +6,14 @@ gaussians:
   n_init: 8000
   init_opacity: 0.9
   init_scale_factor: 1.0
-  max_gaussians: 30000
+  max_gaussians: 15000
 skinning:
   mode: field
   grid_resolution: 32
   padding: 0.1
   init_temperature: 20.0
   reg_weight: 1.0
+  reg_samples: 2048
 non_rigid:
   enabled: true
   hidden: 64

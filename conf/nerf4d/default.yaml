@@ -5,16 +5,15 @@ bbox_margin: 0.45
 hull_resolution: 64
 hull_min_fraction: 0.85
 hull_dilate_px: 2
-plane_res: [48, 96]
-features: 16
+plane_res: [32, 96]
+features: 8
 hidden: 64
 time_res: 64
-deform_res: 24
-deform_features: 8
+deform_res: 20
 iterations: 2500
-rays: 2048
+rays: 1024
 views_per_batch: 16
-samples: 32
+samples: 24
 bg_fraction: 0.2
 lr: 0.02
 lr_final_ratio: 0.05
@@ -26,6 +25,7 @@ w_tv: 0.0005
 w_time_smooth: 0.001
 w_time_l1: 0.0005
 w_deform: 0.01
-w_deform_canonical: 1.0
+w_deform_tv: 1.0
+w_deform_time: 1.0
 iou_stride: 1
 log_every: 50

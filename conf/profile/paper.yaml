@@ -15,3 +15,9 @@ lbs:
   non_rigid: {hidden: 128, layers: 3, frequencies: 6, pose_latent: 32}
   densify: {every: 100, start: 0.05, stop: 0.5}
   train: {iterations: 30000, checkpoint_every: 2000, log_every: 50}
+graph:
+  n_nodes: 40000
+  k: 8
+smad:
+  model: {latent: 128, steps: 10, pose_window: 8, pose_latent: 32, latent_code: 32}
+  train: {iterations: 20000, checkpoint_every: 1000, log_every: 50}

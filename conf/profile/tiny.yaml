@@ -19,3 +19,9 @@ lbs:
   non_rigid: {hidden: 16, layers: 1, frequencies: 2, pose_latent: 4}
   densify: {every: 10, start: 0.2, stop: 0.7}
   train: {iterations: 40, checkpoint_every: 20, log_every: 5}
+graph:
+  n_nodes: 150
+  k: 6
+smad:
+  model: {latent: 16, steps: 1, pose_window: 2, pose_latent: 4, latent_code: 4}
+  train: {iterations: 12, window_end: 3, checkpoint_every: 6, log_every: 3}

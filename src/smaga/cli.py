@@ -25,9 +25,13 @@ STAGES: dict[str, str] = {
     "nerf4d": "smaga.nerf4d.stage:run",
     "distill": "smaga.distill.stage:run",
     "train-lbs": "smaga.lbs.stage:run",
+    "graph": "smaga.graph.stage:run",
+    "train-smad": "smaga.smad.stage:run",
 }
 # verbs with their own argparse front end (not config driven)
-TOOLS: dict[str, str] = {}
+TOOLS: dict[str, str] = {
+    "bench": "smaga.bench.cli:main",
+}
 
 
 def _resolve(target: str) -> Callable:

@@ -17,10 +17,13 @@ from smaga.errors import SmagaError
 from smaga.distill.config import DistillConfig
 from smaga.evaluate.config import EvaluateConfig
 from smaga.extract.config import ExtractConfig
+from smaga.graph.config import GraphConfig
 from smaga.lbs.config import LbsConfig
 from smaga.nerf4d.config import NeRF4DConfig
 from smaga.paths import PathsConfig
+from smaga.render.config import RenderConfig
 from smaga.report.config import ReportConfig
+from smaga.smad.config import SmadConfig
 from smaga.synth.config import SubjectConfig, SynthConfig
 
 
@@ -44,8 +47,11 @@ class SmagaConfig:
     nerf4d: NeRF4DConfig = field(default_factory=NeRF4DConfig)
     distill: DistillConfig = field(default_factory=DistillConfig)
     lbs: LbsConfig = field(default_factory=LbsConfig)
+    graph: GraphConfig = field(default_factory=GraphConfig)
+    smad: SmadConfig = field(default_factory=SmadConfig)
     evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
     report: ReportConfig = field(default_factory=ReportConfig)
+    render: RenderConfig = field(default_factory=RenderConfig)
 
 
 class ConfigError(SmagaError):

@@ -70,8 +70,8 @@ def test_a1_physics_regulariser_enters_the_loss():
         if flag:
             base = total_loss(sim.cfg, torch.tensor(0.0), reg)["total"]
             sim.cfg.lambda_fd *= 2
-            assert float(total_loss(sim.cfg, torch.tensor(0.0), reg)["total"] - base) == pytest.approx(
-                float(sim.cfg.lambda_fd / 2 * reg["fd"]), rel=1e-5)
+            assert float((total_loss(sim.cfg, torch.tensor(0.0), reg)["total"] - base).detach()) == pytest.approx(
+                float(sim.cfg.lambda_fd / 2 * reg["fd"].detach()), rel=1e-5)
 
 
 def test_a2_adaptive_stiffness_is_per_edge_and_per_node():

@@ -15,8 +15,8 @@ import pytest
 
 REPO_CONF = Path(__file__).resolve().parents[2] / "conf" / "subject"
 HIP_Z = 0.93  # Hips joint height (metres)
-TORSO = dict(r=0.14, z0=0.80, z1=1.45)
-LEG = dict(x=0.085, r_top=0.075, r_bottom=0.05, z0=0.06, z1=0.82)
+TORSO = dict(r=0.14, z0=0.93, z1=1.45)  # starts at the Hips joint, where the collider's torso starts
+LEG = dict(x=0.085, r_top=0.075, r_bottom=0.05, z0=0.06, z1=0.95)
 
 JOINTS = {
     "Hips": (0.0, 0.0, HIP_Z), "LHipJoint": (0.0, 0.0, HIP_Z), "LeftUpLeg": (LEG["x"], 0.0, 0.92),

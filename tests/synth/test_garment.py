@@ -54,11 +54,11 @@ def test_shape_and_topology(rest):
 def test_kinds(rest):
     skirt, tight = build(rest, kind="skirt"), build(rest, kind="tight")
     assert len(skirt.bind.vertex) == S + 1 and len(tight.bind.vertex) == len(tight.vertices)
-    # A dress hangs from the natural waist: give the torso one at z = 1.18 and it must find it.
+    # A dress hangs from the natural waist: give the torso one at z = 1.08 and it must find it.
     v = rest[0].copy()
-    v[:, :2] *= 1.0 - 0.15 * np.exp(-(((v[:, 2] - 1.18) / 0.05) ** 2))[:, None]
+    v[:, :2] *= 1.0 - 0.15 * np.exp(-(((v[:, 2] - 1.08) / 0.04) ** 2))[:, None]
     dress = make_garment(v, rest[1], NAMES, GarmentConfig(kind="dress", length=0.3), R, S)
-    assert abs(dress.vertices[dress.pinned, 2].mean() - 1.18) < 0.02
+    assert abs(dress.vertices[dress.pinned, 2].mean() - 1.08) < 0.02
     assert dress.vertices[:, 2].min() < JOINTS["Hips"][2]  # and still clears the hips below
 
 

@@ -25,8 +25,8 @@ def read_canonical(path: Path) -> Gaussians:
     if not path.is_file():
         raise SmagaError(f"{path}: canonical Gaussians not found (run the PGI stage `smaga distill`)")
     g = read_ply(path)
-    out = Gaussians(means=np.asarray(g.means, np.float64), colours_dc=np.asarray(g.colours_dc, np.float32),
-                    opacity_logit=np.asarray(g.opacity_logit, np.float32),
+    out = Gaussians(means=np.asarray(g.means, np.float64), colours_dc=np.asarray(g.sh_dc, np.float32),
+                    opacity_logit=np.asarray(g.opacity_logits, np.float32),
                     log_scales=np.asarray(g.log_scales, np.float32), quats=np.asarray(g.quats, np.float32))
     if len(out) == 0:
         raise SmagaError(f"{path}: no Gaussians")

@@ -20,7 +20,7 @@ class GaussiansConfig:
     init_opacity: float = 0.9  # initial opacity of every Gaussian (3DGS-Avatar: 0.1 on SMPL; GART: 0.9)
     # initial isotropic standard deviation = this times the mean nearest-neighbour spacing of the samples
     init_scale_factor: float = 1.0
-    max_gaussians: int = 30000  # densification stops adding once the count reaches this
+    max_gaussians: int = 15000  # densification stops adding once the count reaches this
 
 
 @dataclass
@@ -35,6 +35,7 @@ class SkinningConfig:
     padding: float = 0.1  # metres added around the template's bounding box (field mode)
     init_temperature: float = 20.0  # logits = temperature * weights at initialisation: softmax ~ the template
     reg_weight: float = 1.0  # weight of mean ||w_field(x) - w_template(x)||^2 at the Gaussians (field mode)
+    reg_samples: int = 2048  # Gaussians per iteration at which that regulariser is evaluated (a rotating subset)
 
 
 @dataclass
@@ -100,6 +101,8 @@ class LbsConfig:
             bad.append(f"lbs.skinning.mode: '{self.skinning.mode}' is not one of {', '.join(SKINNING_MODES)}")
         if self.gaussians.n_init < 1 or self.gaussians.max_gaussians < self.gaussians.n_init:
             bad.append("lbs.gaussians: need 1 <= n_init <= max_gaussians")
+        if self.skinning.reg_samples < 1:
+            bad.append(f"lbs.skinning.reg_samples: {self.skinning.reg_samples} < 1")
         if self.skinning.grid_resolution < 2:
             bad.append(f"lbs.skinning.grid_resolution: {self.skinning.grid_resolution} < 2")
         if self.train.iterations < 1:

@@ -24,25 +24,34 @@ class SkinningField(nn.Module):
         hi = template.vertices.max(0) + padding
         voxel = float((hi - lo).max()) / resolution
         dims = np.maximum(np.ceil((hi - lo) / voxel).astype(int), 2)  # (X, Y, Z)
-        hi = lo + dims * voxel
         axes = [lo[k] + (np.arange(dims[k]) + 0.5) * voxel for k in range(3)]
         centres = np.stack(np.meshgrid(*axes, indexing="ij"), -1).reshape(-1, 3)
         w = template.nearest_weights(torch.as_tensor(centres, dtype=torch.float32))  # [X*Y*Z, J]
-        J = w.shape[1]
-        # grid_sample wants [1, C, D, H, W] with (x, y, z) -> (W, H, D): store as [J, Z, Y, X]
-        logits = (temperature * w).reshape(*dims, J).permute(3, 2, 1, 0).contiguous()
-        self.logits = nn.Parameter(logits[None])
+        # a flat [X*Y*Z, J] table indexed (x*Y + y)*Z + z: gathering 8 corners and index_add in the backward
+        # is several times faster on CPU than grid_sample's 3D backward with J channels
+        self.logits = nn.Parameter((temperature * w).contiguous())
         self.register_buffer("lo", torch.as_tensor(lo, dtype=torch.float32))
-        self.register_buffer("hi", torch.as_tensor(hi, dtype=torch.float32))
+        self.register_buffer("voxel", torch.tensor(voxel, dtype=torch.float32))
+        self.register_buffer("dims", torch.as_tensor(dims, dtype=torch.int64))
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
         """Skinning weights of canonical points [N, 3] -> [N, J], rows sum to 1 (border-clamped outside)."""
         assert points.ndim == 2 and points.shape[1] == 3, f"points {tuple(points.shape)} != [N, 3]"
-        # align_corners=False maps -1/+1 to the outer voxel faces, matching the voxel-centre layout above
-        grid = 2.0 * (points - self.lo) / (self.hi - self.lo) - 1.0
-        out = nn.functional.grid_sample(self.logits, grid[None, :, None, None, :], mode="bilinear",
-                                        padding_mode="border", align_corners=False)  # [1, J, N, 1, 1]
-        return torch.softmax(out[0, :, :, 0, 0].t(), dim=-1)
+        # continuous voxel coordinates with voxel centres at integers, clamped to the grid (border padding)
+        u = (points - self.lo) / self.voxel - 0.5
+        u = torch.minimum(u.clamp_min(0.0), (self.dims - 1).to(u.dtype))
+        base = u.detach().floor().long().clamp(max=(self.dims - 2).clamp_min(0))
+        frac = u - base
+        _, Y, Z = self.dims.tolist()
+        out = 0.0
+        for corner in range(8):
+            bits = [(corner >> k) & 1 for k in range(3)]
+            idx = ((base[:, 0] + bits[0]) * Y + (base[:, 1] + bits[1])) * Z + (base[:, 2] + bits[2])
+            wgt = torch.ones_like(frac[:, 0])
+            for k in range(3):
+                wgt = wgt * (frac[:, k] if bits[k] else 1.0 - frac[:, k])
+            out = out + wgt[:, None] * self.logits[idx]
+        return torch.softmax(out, dim=-1)
 
 
 def positional_encoding(x: torch.Tensor, frequencies: int) -> torch.Tensor:

@@ -42,7 +42,7 @@ class LbsAvatar(nn.Module):
     def __init__(self, cfg: LbsConfig, template: Template, rng: np.random.Generator) -> None:
         super().__init__()
         self.template = template
-        self.skinning_mode = cfg.skinning.mode
+        self.reg_samples = cfg.skinning.reg_samples
         g = cfg.gaussians
         points, _ = sample_surface(template.vertices, template.faces, g.n_init, rng)
         self.spacing = mean_spacing(points)
@@ -78,20 +78,29 @@ class LbsAvatar(nn.Module):
         for name, value in params.items():
             setattr(self, name, value if isinstance(value, nn.Parameter) else nn.Parameter(value))
 
-    def skinning_weights(self, points: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """Weights [N, J] at canonical points [N, 3] and the field's regulariser (0 in nearest mode)."""
-        target = self.template.nearest_weights(points)
-        if self.field is None:
-            return target, points.new_zeros(())
-        w = self.field(points)
-        return w, ((w - target) ** 2).sum(-1).mean()
+    def skinning_weights(self, points: torch.Tensor, step: int) -> tuple[torch.Tensor, torch.Tensor]:
+        """Weights [N, J] at canonical points [N, 3] and the field's regulariser (0 in nearest mode or eval).
 
-    def forward(self, bones: torch.Tensor, local_rot: torch.Tensor) -> Posed:
+        The regulariser looks the template weights up for every k-th Gaussian only (k = N / reg_samples,
+        offset by `step`): the KD-tree query dominates otherwise, and the grid cells are shared anyway.
+        """
+        if self.field is None:
+            return self.template.nearest_weights(points), points.new_zeros(())
+        w = self.field(points)
+        if not self.training:
+            return w, points.new_zeros(())
+        stride = max(1, points.shape[0] // self.reg_samples)
+        sub = slice(step % stride, None, stride)
+        target = self.template.nearest_weights(points[sub])
+        return w, ((w[sub] - target) ** 2).sum(-1).mean()
+
+    def forward(self, bones: torch.Tensor, local_rot: torch.Tensor, step: int = 0) -> Posed:
         """Pose the avatar.
 
         Args:
             bones: [J, 4, 4] canonical -> frame bone transforms (`skinning.bone_transforms`).
             local_rot: [J, 3, 3] the frame's local joint rotations (input of the non-rigid network).
+            step: training iteration (picks the regulariser's subset of Gaussians).
         """
         J = self.template.weights.shape[1]
         assert bones.shape == (J, 4, 4), f"bones {tuple(bones.shape)} != ({J}, 4, 4)"
@@ -105,7 +114,7 @@ class LbsAvatar(nn.Module):
             means, log_scales = means + dx, log_scales + dls
             rotmats = axis_angle_to_matrix(drot) @ rotmats
             reg_off = (dx**2).sum(-1).mean() / self.spacing**2
-        weights, reg_skin = self.skinning_weights(means)
+        weights, reg_skin = self.skinning_weights(means, step)
         posed, cov = pose_gaussians(means, rotmats, log_scales.exp(), blend(weights, bones))
         quats, scales = covariance_to_quat_scale(cov)
         return Posed(posed, quats, scales, torch.sigmoid(self.opacity_logits), torch.sigmoid(self.color_logits),

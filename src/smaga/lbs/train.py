@@ -61,11 +61,11 @@ def means_lr(cfg: LbsConfig, iteration: int) -> float:
     return math.exp((1 - frac) * math.log(t.lr_means) + frac * math.log(t.lr_means_final))
 
 
-def render_posed(model: LbsAvatar, data: TrainViews, view: int, rcfg: RenderConfig):
+def render_posed(model: LbsAvatar, data: TrainViews, view: int, step: int, rcfg: RenderConfig):
     """Pose the avatar at train view `view` and render it over black: (RenderOutput, Posed)."""
     cam_id, k = data.views[view]
     cam = data.cameras[cam_id]
-    posed = model(data.driving.bones[k], data.driving.local_rot[k])
+    posed = model(data.driving.bones[k], data.driving.local_rot[k], step)
     # a batch of one camera: the single-camera form returns views of the outputs, whose .grad stays None
     out = render(posed.means, posed.quats, posed.scales, posed.opacities, posed.colors, cam.viewmat[None],
                  cam.K[None], cam.width, cam.height, config=rcfg)  # fmt: skip
@@ -79,7 +79,7 @@ def train_step(model: LbsAvatar, opt: torch.optim.Adam, data: TrainViews, state:
     for group in opt.param_groups:
         if group["name"] == "means":
             group["lr"] = means_lr(cfg, state.iteration)
-    out, posed = render_posed(model, data, view, rcfg)
+    out, posed = render_posed(model, data, view, state.iteration, rcfg)
     out.means2d.retain_grad()
     l1 = (out.image[0] - data.images[view]).abs().mean()
     loss = l1 + cfg.skinning.reg_weight * posed.reg_skinning + cfg.non_rigid.reg_weight * posed.reg_offsets

@@ -18,18 +18,17 @@ class NeRF4DConfig:
     hull_min_fraction: float = 0.85  # a voxel survives when inside the (dilated) mask in this share of frames
     hull_dilate_px: int = 2  # mask dilation: tolerance for the garment's swing the skeleton does not explain
     # K-Planes canonical field (density and colour; density modulated by space-time planes)
-    plane_res: list[int] = field(default_factory=lambda: [48, 96])  # multi-scale spatial plane resolutions
-    features: int = 16  # channels per plane
+    plane_res: list[int] = field(default_factory=lambda: [32, 96])  # multi-scale spatial plane resolutions
+    features: int = 8  # channels per plane and scale (cost grows with channels x planes, not resolution)
     hidden: int = 64  # width of the decoder MLP
     time_res: int = 64  # columns of the space-time planes (capped at the number of training frames)
-    # residual deformation (HexPlane, zero-initialised output: starts as the skeleton warp)
-    deform_res: int = 24
-    deform_features: int = 8
+    # residual deformation (an offset grid per time slice, zero at start and at the canonical frame)
+    deform_res: int = 20  # offset grid points along each side of the canonical box
     # ray batches and sampling
     iterations: int = 2500
-    rays: int = 2048  # rays per iteration
+    rays: int = 1024  # rays per iteration
     views_per_batch: int = 16  # frames per iteration (rays split evenly between them)
-    samples: int = 32  # samples per ray between the hull's near and far depth
+    samples: int = 24  # samples per ray between the hull's near and far depth
     bg_fraction: float = 0.2  # share of rays from pixels inside the hull's footprint but outside the mask
     # optimisation
     lr: float = 0.02
@@ -43,7 +42,8 @@ class NeRF4DConfig:
     w_time_smooth: float = 0.001  # second difference along time of the space-time planes
     w_time_l1: float = 0.0005  # space-time planes of the density toward 1 (a static density unless needed)
     w_deform: float = 0.01  # squared residual offset (metres^2): the skeleton explains what it can
-    w_deform_canonical: float = 1.0  # residual at the canonical frame must vanish (canonical = frame 0)
+    w_deform_tv: float = 1.0  # spatial smoothness of the offsets: a garment moves as a sheet, not as dust
+    w_deform_time: float = 1.0  # second difference of the offsets along time: no jerks between frames
     # evaluation and logging
     iou_stride: int = 1  # every k-th training frame rendered for the silhouette IoU
     log_every: int = 50  # DVCLive step every k iterations

@@ -50,12 +50,8 @@ class HexPlane(nn.Module):
         return (self.time - 1.0).abs().mean()
 
 
-def _mlp(n_in: int, hidden: int, n_out: int, zero_last: bool = False) -> nn.Sequential:
-    net = nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, n_out))
-    if zero_last:
-        nn.init.zeros_(net[2].weight)
-        nn.init.zeros_(net[2].bias)
-    return net
+def _mlp(n_in: int, hidden: int, n_out: int) -> nn.Sequential:
+    return nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, n_out))
 
 
 class CanonicalField(nn.Module):
@@ -80,20 +76,59 @@ class CanonicalField(nn.Module):
         return list(self.scales)
 
 
-class DeformField(nn.Module):
-    """Residual offset (metres) from the skeleton-canonicalised point to the canonical point, per time."""
+class OffsetVolume(nn.Module):
+    """Residual offset (metres) per canonical position and time: a coarse 3D offset grid per time slice.
 
-    def __init__(self, res: int, time_res: int, features: int, hidden: int = 32) -> None:
+    delta(x, t) = lerp over the two nearest time slices of the trilinear offset at x. The slices sit side by
+    side along the last axis of one [1, 3, R, R, T*R] volume so one grid_sample call reads them all; a
+    point's x never leaves its slice, so neighbouring slices do not bleed into each other. Far cheaper per
+    point than a HexPlane + MLP (two trilinear reads of 3 channels), and it starts at zero: training begins
+    from the pure skeleton warp. Slice 0 (t = -1, the canonical frame) is held at zero, so the canonical
+    frame's deformation is the identity by construction.
+    """
+
+    def __init__(self, res: int, time_res: int) -> None:
         super().__init__()
-        self.plane = HexPlane(res, time_res, features)
-        self.mlp = _mlp(features, hidden, 3, zero_last=True)  # zero: training starts from the skeleton warp
+        assert res >= 2 and time_res >= 1, f"res {res}, time_res {time_res}"
+        self.res, self.time_res = res, max(time_res, 2)
+        self.volume = nn.Parameter(torch.zeros(1, 3, res, res, self.time_res * res))
+        free = torch.ones(1, 1, 1, 1, self.time_res * res)
+        free[..., :res] = 0.0
+        self.register_buffer("free", free)
 
     def forward(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
-        """x [n, 3], t [n] normalised -> offset [n, 3] in metres."""
-        return self.mlp(self.plane(x, t))
+        """x [n, 3], t [n] in [-1, 1] -> offset [n, 3] in metres."""
+        assert x.ndim == 2 and x.shape[1] == 3, f"x {tuple(x.shape)} != [n, 3]"
+        assert t.shape == (x.shape[0],), f"t {tuple(t.shape)} != [{x.shape[0]}]"
+        R, T = self.res, self.time_res
+        ts = ((t + 1) * 0.5 * (T - 1)).clamp(0, T - 1)
+        t0 = ts.detach().floor().clamp(max=T - 2)
+        frac = (ts - t0)[:, None]
+        xpix = ((x[:, 0] + 1) * 0.5 * (R - 1)).clamp(0, R - 1)  # pixel units inside one slice
+        out = 0.0
+        for k, w in ((0, 1 - frac), (1, frac)):
+            wx = ((t0 + k) * R + xpix) / (T * R - 1) * 2 - 1  # back to [-1, 1] over the whole strip
+            grid = torch.stack([wx, x[:, 1], x[:, 2]], -1)[None, :, None, None]  # [1, n, 1, 1, 3] (W, H, D)
+            v = F.grid_sample(self.volume * self.free, grid, mode="bilinear", padding_mode="border", align_corners=True)
+            out = out + w * v[0, :, :, 0, 0].T
+        return out
 
-    def planes(self) -> list[HexPlane]:
-        return [self.plane]
+    def slices(self) -> torch.Tensor:
+        """[3, R(z), R(y), T, R(x)] view of the volume."""
+        R, T = self.res, self.time_res
+        return (self.volume * self.free)[0].reshape(3, R, R, T, R)
+
+    def tv(self) -> torch.Tensor:
+        """Mean squared spatial neighbour difference of the offsets (within each time slice)."""
+        v = self.slices()
+        return sum((d[1:] - d[:-1]).pow(2).mean() for d in (v.movedim(a, 0) for a in (1, 2, 4)))
+
+    def time_smoothness(self) -> torch.Tensor:
+        """Mean squared second difference of the offsets along time."""
+        v = self.slices()
+        if v.shape[3] < 3:
+            return v.sum() * 0.0
+        return (v[:, :, :, 2:] - 2 * v[:, :, :, 1:-1] + v[:, :, :, :-2]).pow(2).mean()
 
 
 class _TruncExp(torch.autograd.Function):

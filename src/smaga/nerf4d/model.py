@@ -16,7 +16,7 @@ import torch
 from torch import nn
 
 from smaga.errors import SmagaError
-from smaga.nerf4d.field import CanonicalField, DeformField
+from smaga.nerf4d.field import CanonicalField, OffsetVolume
 from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.warp import SkeletonWarp
 
@@ -32,7 +32,6 @@ class FieldSpec:
     hidden: int
     time_res: int
     deform_res: int
-    deform_features: int
 
 
 class NeRF4D(nn.Module):
@@ -43,7 +42,7 @@ class NeRF4D(nn.Module):
         self.spec, self.n_times = spec, int(n_times)
         time_res = max(2, min(spec.time_res, self.n_times))
         self.field = CanonicalField(list(spec.plane_res), time_res, spec.features, spec.hidden)
-        self.deform = DeformField(spec.deform_res, time_res, spec.deform_features)
+        self.deform = OffsetVolume(spec.deform_res, time_res)
         lo, hi = torch.as_tensor(box_lo, dtype=torch.float32), torch.as_tensor(box_hi, dtype=torch.float32)
         self.register_buffer("centre", (lo + hi) / 2)
         self.register_buffer("radius", ((hi - lo).max() / 2).reshape(()))
@@ -63,8 +62,6 @@ class NeRF4D(nn.Module):
         """Canonical points [n, 3] at the times of views [n] -> density [n] (1/m), rgb [n, 3]."""
         return self.field(self.normalise(x_c), self.time_coord(views))
 
-    def planes(self):
-        return self.field.planes() + self.deform.planes()
 
 
 def render_rays(

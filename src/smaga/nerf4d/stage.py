@@ -26,7 +26,7 @@ METRICS = "metrics.json"
 
 def field_spec(cfg: SmagaConfig) -> FieldSpec:
     c = cfg.nerf4d
-    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res, c.deform_features)
+    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res)
 
 
 def run(cfg: SmagaConfig) -> None:

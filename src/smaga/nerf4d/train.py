@@ -127,8 +127,7 @@ def gather_rays(views: Views, vids: torch.Tensor, pix: torch.Tensor, near: torch
     return o, d, torch.gather(near[vids], 1, pix), torch.gather(far[vids], 1, pix), rgb, mask
 
 
-def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg: NeRF4DConfig,
-           gen: torch.Generator) -> dict[str, torch.Tensor]:
+def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg: NeRF4DConfig) -> dict[str, torch.Tensor]:
     """Named loss terms (already weighted) of one batch; `total` is their sum."""
     zero = rgb.sum() * 0.0
     terms = {
@@ -137,16 +136,12 @@ def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg:
         "sparsity": cfg.w_sparsity * out["opacity"].mean() if out["opacity"].numel() else zero,
         "occlusion": cfg.w_occlusion * (out["opacity"] * out["occluded"]).mean() if out["opacity"].numel() else zero,
         "deform": cfg.w_deform * out["offset"].pow(2).sum(-1).mean() if out["offset"].numel() else zero,
-        "tv": cfg.w_tv * sum(p.tv() for p in model.planes()),
-        "time_smooth": cfg.w_time_smooth * sum(p.time_smoothness() for p in model.planes()),
+        "tv": cfg.w_tv * sum(p.tv() for p in model.field.planes()),
+        "time_smooth": cfg.w_time_smooth * sum(p.time_smoothness() for p in model.field.planes()),
         "time_l1": cfg.w_time_l1 * sum(p.time_l1() for p in model.field.planes()),
+        "deform_tv": cfg.w_deform_tv * model.deform.tv(),
+        "deform_time": cfg.w_deform_time * model.deform.time_smoothness(),
     }
-    x = out["x_sk"]
-    if x.numel():
-        # the canonical frame is view 0 by definition: its residual must vanish wherever the hull has matter
-        pick = torch.randint(x.shape[0], (min(4096, x.shape[0]),), generator=gen)
-        canon = model.offset(x[pick], torch.zeros(len(pick), dtype=torch.long))
-        terms["deform_canonical"] = cfg.w_deform_canonical * canon.pow(2).sum(-1).mean()
     terms["total"] = sum(terms.values())
     return terms
 
@@ -168,7 +163,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
         vids, pix = sample_rays(fg, bg, cfg, gen)
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
         out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[vids], cfg.samples, generator=gen)
-        terms = losses(model, out, rgb, mask, cfg, gen)
+        terms = losses(model, out, rgb, mask, cfg)
         opt.zero_grad(set_to_none=True)
         terms["total"].backward()
         opt.step()

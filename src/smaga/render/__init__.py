@@ -5,10 +5,23 @@
     out.image, out.alpha, out.depth
 
 Backends: a C++ CPU rasterizer (JIT-built on first use, never at import), a pure-torch oracle, and
-gsplat on CUDA. Modules with a leading underscore are internal.
+gsplat on CUDA. Modules with a leading underscore are internal. `render` and `RenderOutput` are imported
+on first access, so `smaga.config` can read `RenderConfig` without importing torch.
 """
 
-from smaga.render._render import RenderOutput, render
+from typing import TYPE_CHECKING, Any
+
 from smaga.render.config import RenderConfig
 
+if TYPE_CHECKING:
+    from smaga.render._render import RenderOutput, render
+
 __all__ = ["RenderConfig", "RenderOutput", "render"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in ("render", "RenderOutput"):
+        from smaga.render import _render
+
+        return getattr(_render, name)
+    raise AttributeError(f"module 'smaga.render' has no attribute '{name}'")

@@ -73,7 +73,7 @@ class SmadConfig:
     bone_sigma: float = 0.1  # metres: falloff of the initial skinning weights
     lambda_iso: float = 0.1  # paper's weight of L_iso
     lambda_damp: float = 0.01  # paper's weight of L_damp
-    lambda_fd: float = 0.1  # weight of the A1 regulariser (ours; the paper gives none)
+    lambda_fd: float = 0.01  # weight of the A1 regulariser (ours; the paper gives none)
     model: ModelConfig = field(default_factory=ModelConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     train: TrainConfig = field(default_factory=TrainConfig)

@@ -15,7 +15,7 @@ from smaga.errors import SmagaError
 from smaga.graph.build import Graph
 from smaga.io.subject import Camera, PreparedSubject, Sequence
 from smaga.smad.config import SmadConfig
-from smaga.smad.driving import Driving, make_driving, node_positions, rest_positions, second_difference, to_root
+from smaga.smad.driving import Driving, make_driving, node_positions, rest_positions, second_difference
 from smaga.smad.simulator import Smad, Stats
 
 
@@ -73,19 +73,22 @@ def initial_weights(subject: PreparedSubject, x_canon: Tensor, canon: Clip, cfg:
 
 
 def compute_stats(x_rest: Tensor, weights: Tensor, clips: list[Clip], graph: Graph) -> Stats:
-    """Velocity / acceleration scales of the nodes' driving motion (root frame) over the training clips.
+    """Velocity / acceleration scales of the nodes' driving motion over the training clips.
 
-    No ground-truth accelerations exist (only images), so the driving motion sets the units; the learned
-    residual is of the same order as the driving acceleration it lags behind.
+    No ground-truth accelerations exist (only images), so the driving motion sets the units: the world
+    velocity and acceleration of the nodes in root axes, the inertial input `a_drv` the residual answers to
+    (a rigidly carried node has zero motion relative to the root, so root-relative statistics would vanish).
     """
     vel, acc, omega, racc = [], [], [], []
     for c in clips:
         frames = torch.arange(c.drv.n_frames)
         with torch.no_grad():
-            y = to_root(node_positions(x_rest, weights, c.drv, frames), c.drv, frames)
+            x = node_positions(x_rest, weights, c.drv, frames)
+        R = c.drv.root_rot[:, None]  # [T, 1, 3, 3]
         if c.drv.n_frames > 1:
-            vel.append(((y[1:] - y[:-1]) / c.drv.dt).reshape(-1))
-        acc.append(second_difference(y, c.drv.dt).reshape(-1))
+            v = (x[1:] - x[:-1]) / c.drv.dt
+            vel.append((v[..., None, :] @ R[1:])[..., 0, :].reshape(-1))
+        acc.append((second_difference(x, c.drv.dt)[..., None, :] @ R)[..., 0, :].reshape(-1))
         omega.append(c.drv.globals[:, :3].reshape(-1))
         racc.append(c.drv.globals[:, 3:6].reshape(-1))
 

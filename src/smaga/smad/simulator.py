@@ -30,8 +30,8 @@ N_APPEARANCE = 11  # decoder outputs: d colour (3), d opacity logit (1), d log-s
 class Stats:
     """Normalisation statistics, measured on the driving motion of the training sequences."""
 
-    vel_std: float  # std of node driving velocities in the root frame (m/s): velocity history scale
-    acc_std: float  # std of node driving accelerations in the root frame (m/s^2): input and output scale
+    vel_std: float  # std of node driving velocities, world, in root axes (m/s): velocity history scale
+    acc_std: float  # std of node driving accelerations, world, in root axes (m/s^2): input and output scale
     omega_std: float  # std of the root angular velocity (rad/s)
     root_acc_std: float  # std of the root linear acceleration (m/s^2)
     edge_scale: float  # median rest edge length (m)

@@ -267,7 +267,8 @@ def secondary_motion_stat(
         f"body_joints {body_joints.shape} and garment_vertices {garment_vertices.shape} differ in T")
     stop = len(garment_vertices) if stop is None else stop
     if not 0 <= start < stop - 1 <= len(garment_vertices) - 1:
-        raise SmagaError(f"secondary_motion_stat: window [{start}, {stop}) needs >= 2 of {len(garment_vertices)} frames")
+        raise SmagaError(f"secondary_motion_stat: window [{start}, {stop}) needs >= 2 of the "
+                         f"{len(garment_vertices)} frames")
     origin, R = pelvis_frames(np.asarray(body_joints[start:stop], np.float64), joint_names)
     x = np.asarray(garment_vertices[start:stop][:, vertices], np.float64)
     local = np.einsum("tji,thj->thi", R, x - origin[:, None])  # R^T (x - o)

@@ -20,10 +20,10 @@ import numpy as np
 
 from smaga.errors import SmagaError
 
-# (a, b, required): bones of the cmu_mb rig that a skirt can touch. There is no capsule across the pelvis: its
-# end spheres (radius ~ the hip depth) bulge far outside the hips at the sides; the torso capsule covers them. Optional bones (feet, arms, head) are used
-# when the rig has them; they also matter because their vertices would otherwise be assigned to the torso or
-# thigh bones and inflate those radii.
+# (a, b, required): bones of the cmu_mb rig that a skirt can touch. There is no capsule across the pelvis:
+# its end spheres (radius ~ the hip depth) bulge far outside the hips at the sides; the torso covers them.
+# Optional bones (feet, arms, head) are used when the rig has them; they also matter because their vertices
+# would otherwise be assigned to the torso or thigh bones and inflate those radii.
 BONES: tuple[tuple[str, str, bool], ...] = (
     ("Hips", "Spine", True),
     ("Spine", "Neck", False),

@@ -9,7 +9,7 @@ grid of `rings + 1` rings (ring 0 at the waist line, ring `rings` the hem) by `s
 - every ring is kept at least `clearance` outside the body's cross-section at its own height (a dress hung
   from the natural waist has to clear the hips; a tight garment then hugs hips and thighs).
 The waist line is the LowerBack joint's height for `skirt` and `tight` (a hip-rider), and the narrowest
-torso cross-section between LowerBack and Spine1 for `dress` (the natural waist).
+torso cross-section between LowerBack and Spine for `dress` (the natural waist).
 
 Seam. The column at angle 0 is duplicated (column `segments` repeats column 0 with u = 1), so the UV
 coordinates are continuous on every triangle; `weld` maps each duplicate to its twin, which the cloth solver
@@ -140,10 +140,12 @@ def _waist_height(kind: str, trunk: np.ndarray, joints: np.ndarray, index: dict[
     low = joints[index["LowerBack"], 2]
     if kind != "dress":
         return float(low)
-    top = joints[index["Spine1"], 2]
+    top = joints[index["Spine"], 2]
     heights = np.linspace(low, top, 16)
     theta = np.linspace(-np.pi, np.pi, 24, endpoint=False)
-    mean_r = [_cross_section(trunk, joints[index["Hips"]], z, theta).mean() for z in heights]
+    sections = [_cross_section(trunk, joints[index["Hips"]], z, theta) for z in heights]
+    # A section with an empty angle is a measuring gap, not a narrow waist.
+    mean_r = [r.mean() if r.min() > 0 else np.inf for r in sections]
     return float(heights[int(np.argmin(mean_r))])
 
 
@@ -186,7 +188,7 @@ def make_garment(
     if cfg.length <= 0 or cfg.flare <= 0 or cfg.clearance < 0 or cfg.mass_per_area <= 0:
         raise SmagaError(f"garment: length {cfg.length}, flare {cfg.flare}, mass_per_area {cfg.mass_per_area} "
                          f"must be > 0 and clearance {cfg.clearance} >= 0")
-    index = joint_index(joint_names, ("Hips", "LowerBack", "Spine1"))
+    index = joint_index(joint_names, ("Hips", "LowerBack", "Spine"))
     bones, owner = assign_bones(rest_vertices, rest_joints, joint_names)
     trunk = rest_vertices[np.isin(owner, [k for k, (a, _) in enumerate(bones) if a not in LIMB_BONES])]
     centre = rest_joints[index["Hips"]]

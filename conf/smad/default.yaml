@@ -1,0 +1,39 @@
+# SMAD deformer, the paper's full model (rows A4 / B4 / C4). Schema and the row -> field map:
+# src/smaga/smad/config.py. Variants: conf/smad/<row>.yaml (smad=a0, smad=b0, smad=c0, smad=mlp).
+method: smad
+deformer: gnn
+tau_v: 11
+physics_reg: true
+adaptive_stiffness: true
+edge_features: true
+latent_code: true
+learn_skinning: true
+integrator: semi_implicit
+max_residual: 0.3
+bone_k: 4
+bone_sigma: 0.1
+lambda_iso: 0.1
+lambda_damp: 0.01
+lambda_fd: 0.01
+model:
+  latent: 48
+  mlp_layers: 2
+  steps: 4
+  pose_window: 4
+  pose_latent: 16
+  latent_code: 16
+physics:
+  frequency_hz: 2.0
+  damping_ratio: 0.3
+train:
+  iterations: 1500
+  window_start: 1
+  window_end: 8
+  window_ramp: 0.5
+  lr: 0.001
+  lr_appearance: 0.005
+  lr_decay: 0.1
+  grad_clip: 1.0
+  noise_std: 0.02
+  checkpoint_every: 250
+  log_every: 10

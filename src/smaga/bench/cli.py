@@ -1,0 +1,43 @@
+"""`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--threads T]`."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from smaga.errors import SmagaError
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="smaga bench", description="micro-benchmarks of the hot kernels")
+    sub = p.add_subparsers(dest="what", required=True)
+    r = sub.add_parser("render", help="Gaussian rasterizer: a training step, C++ vs pure torch")
+    r.add_argument("--n", type=int, nargs="+", default=[2000, 10000, 40000], help="Gaussian counts")
+    r.add_argument("--sizes", type=int, nargs="+", default=[128, 256], help="square image sizes (pixels)")
+    r.add_argument("--repeats", type=int, default=7, help="timed steps of the C++ backend (median reported)")
+    r.add_argument("--torch-repeats", type=int, default=3, help="timed steps of the slow pure-torch baseline")
+    r.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    r.add_argument("--seed", type=int, default=0, help="scene seed")
+    r.add_argument("--json", action="store_true", help="print one JSON list instead of a table")
+    return p
+
+
+def main(argv: list[str]) -> None:
+    args = _parser().parse_args(argv)
+    if min(args.n) <= 0 or min(args.sizes) <= 0 or args.repeats <= 0 or args.torch_repeats <= 0 or args.threads <= 0:
+        raise SmagaError("bench render: --n, --sizes, --repeats, --torch-repeats and --threads must be positive")
+    from smaga.bench.render import run_cell
+
+    cells = []
+    for n in args.n:
+        for size in args.sizes:
+            cell = run_cell(n, size, args.threads, args.repeats, args.torch_repeats, args.seed)
+            cells.append(cell)
+            if not args.json:
+                print(f"N={n:>6} {size:>4}^2  cpp {cell['median_ms']:8.1f} ms  torch {cell['torch_median_ms']:9.1f} ms"
+                      f"  x{cell['speedup_vs_torch']:<6} img {cell['max_abs_image_diff']:.1e}"
+                      f"  grad {cell['max_rel_grad_diff']:.1e}  rss {cell['peak_rss_mb']:.0f} MB", flush=True)
+    if args.json:
+        json.dump(cells, sys.stdout, indent=1)
+        sys.stdout.write("\n")

@@ -1,0 +1,97 @@
+"""Renderer benchmark: a full training step (projection + binning + forward + backward) per backend.
+
+Each (cell, backend) runs in its own spawned process so that its peak RSS is its own, and so that the
+pure-torch run cannot inflate the C++ figure. Both processes render the same seeded scene with the same
+loss; the parent compares their images and gradients.
+"""
+
+from __future__ import annotations
+
+import resource
+import statistics
+import time
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
+from typing import Any
+
+import numpy as np
+
+NAMES = ("means", "quats", "scales", "opacities", "colors")
+
+
+def step_child(backend: str, n: int, size: int, threads: int, repeats: int, seed: int) -> dict[str, Any]:
+    """Time `repeats` training steps of one backend (after one warm-up); return timings, outputs, peak RSS."""
+    import torch
+
+    from smaga.bench.scenes import avatar_scene
+    from smaga.render import RenderConfig, _projection, render
+
+    torch.set_num_threads(threads)
+    sc = avatar_scene(n, size, seed=seed)
+    target = torch.rand(size, size, 3, generator=torch.Generator().manual_seed(seed + 1))
+    cfg = RenderConfig(backend=backend)
+    leaves = [p.requires_grad_() for p in sc.params()]
+
+    def step():
+        out = render(*leaves, sc.viewmat, sc.K, size, size, config=cfg)
+        loss = (out.image - target).square().mean() + 0.1 * out.alpha.mean()
+        return out, torch.autograd.grad(loss, leaves)
+
+    step()  # warm-up: loads the extension, first-touch allocations
+    times, cpu = [], []
+    for _ in range(repeats):
+        start, start_cpu = time.perf_counter(), time.process_time()
+        out, grads = step()
+        times.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    with torch.no_grad():  # tile-Gaussian pairs of this scene (same binning rule for both backends)
+        from smaga.render import _torch_impl
+
+        p = _projection.project(*[t.detach() for t in leaves[:3]], sc.viewmat[None], sc.K[None], size, size)
+        offsets, _ = _torch_impl.bin_tiles(p.means2d, p.radii, p.depths, size, size, cfg.tile_size)
+    return {
+        "median_s": statistics.median(times),
+        "median_cpu_s": statistics.median(cpu),
+        "tile_pairs": int(offsets[-1]),
+        "image": out.image.detach().numpy(),
+        "grads": [g.numpy() for g in grads],
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+        "backend": out.backend,
+    }
+
+
+def _in_child(*args: Any) -> dict[str, Any]:
+    with ProcessPoolExecutor(max_workers=1, mp_context=get_context("spawn")) as pool:
+        return pool.submit(step_child, *args).result()
+
+
+def run_cell(n: int, size: int, threads: int, repeats: int, torch_repeats: int, seed: int = 0) -> dict[str, Any]:
+    """One benchmark cell: the C++ backend, with the pure-torch backend as baseline and oracle."""
+    from smaga.render.config import RenderConfig
+
+    cpp = _in_child("cpp", n, size, threads, repeats, seed)
+    ref = _in_child("torch", n, size, threads, torch_repeats, seed)
+    rel = {
+        name: float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-30))
+        for name, a, b in zip(NAMES, cpp["grads"], ref["grads"])
+    }
+    tile = RenderConfig().tile_size
+    return {
+        "n": n,
+        "size": size,
+        "threads": threads,
+        "backend": cpp["backend"],
+        "median_ms": round(cpp["median_s"] * 1e3, 2),
+        "median_cpu_ms": round(cpp["median_cpu_s"] * 1e3, 2),  # all threads: robust to a busy machine
+        "torch_median_ms": round(ref["median_s"] * 1e3, 2),
+        "ratio_cpp_over_torch": round(cpp["median_s"] / ref["median_s"], 4),
+        "speedup_vs_torch": round(ref["median_s"] / cpp["median_s"], 2),
+        "max_abs_image_diff": float(np.abs(cpp["image"] - ref["image"]).max()),
+        "max_rel_grad_diff": max(rel.values()),
+        "rel_grad_diff": rel,
+        "pixel_gaussian_pairs_per_s": round(cpp["tile_pairs"] * tile * tile / cpp["median_s"]),
+        "peak_rss_mb": round(cpp["peak_rss_mb"], 1),
+        "torch_peak_rss_mb": round(ref["peak_rss_mb"], 1),
+        "repeats": repeats,
+        "torch_repeats": torch_repeats,
+    }

@@ -1,0 +1,93 @@
+"""`smaga train-lbs` end to end on the ball subject: loss falls, renders land where evaluate reads them,
+resuming from a checkpoint repeats the uninterrupted run, bad input is reported."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from smaga.cli import run_stage
+from smaga.config import compose
+from smaga.errors import SmagaError
+from smaga.io.images import read_image
+from smaga.io.subject import PreparedSubject
+from smaga.lbs import train as lbs_train
+
+from .conftest import make_ball_root
+
+# threads=1: the shared CI machine runs many jobs; iterations above the tiny profile's so the loss has room
+OVERRIDES = ["profile=tiny", "subject.name=ball", "threads=1", "lbs.train.iterations=60", "lbs.train.lr_colors=0.05"]
+
+
+def _cfg(root: Path, *extra: str):
+    return compose([*OVERRIDES, f"paths.root={root}", *extra])
+
+
+@pytest.fixture(scope="module")
+def trained(ball_root: Path) -> Path:
+    run_stage("train-lbs", _cfg(ball_root))
+    return ball_root
+
+
+def test_loss_falls_and_renders_have_the_contract_shapes(trained: Path):
+    summary = json.loads((trained / "models" / "lbs" / "ball" / "summary.json").read_text())
+    hist = summary["l1_history"]
+    assert summary["iterations"] == 60 and len(hist) == 12
+    assert np.mean(hist[-3:]) < 0.8 * np.mean(hist[:3]), hist
+    subject = PreparedSubject(trained / "data" / "prepared" / "ball")
+    renders = trained / "data" / "renders" / "ball" / "lbs"
+    for name, split in subject.splits().items():
+        centres = np.load(renders / name / "centres.npy")
+        assert centres.shape == (len(split.frames), summary["gaussians"], 3) and centres.dtype == np.float32
+        for cam in split.cameras:
+            for t in split.frames:
+                assert read_image(renders / name / cam / f"{t:05d}.png", channels=3).shape == (24, 24, 3)
+    # the ball's centre is the root translation: the posed Gaussians must follow it
+    poses = subject.poses()
+    frames = subject.splits()["test_pose"].frames
+    got = np.load(renders / "test_pose" / "centres.npy").mean(1)
+    np.testing.assert_allclose(got - got[0], poses.transl[frames] - poses.transl[frames[0]], atol=0.03)
+    assert (trained / "models" / "lbs" / "ball" / "dvclive" / "metrics.json").is_file()
+
+
+def test_resume_from_checkpoint_equals_uninterrupted_run(trained: Path, ball_subject: Path, tmp_path: Path,
+                                                         monkeypatch):  # fmt: skip
+    root = make_ball_root(ball_subject, tmp_path)
+    real_step = lbs_train.train_step
+
+    def interrupted(model, opt, data, state, cfg, rcfg):
+        if state.iteration == 30:  # past the checkpoint at 20 (and densify steps at 20 and 30)
+            raise KeyboardInterrupt
+        return real_step(model, opt, data, state, cfg, rcfg)
+
+    monkeypatch.setattr(lbs_train, "train_step", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        run_stage("train-lbs", _cfg(root))
+    monkeypatch.setattr(lbs_train, "train_step", real_step)
+    ck = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=False)
+    assert ck["iteration"] == 20
+    run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
+    summary = json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())
+    assert summary["resumed_from_checkpoint"]
+    a = torch.load(trained / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=False)["model"]
+    b = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=False)["model"]
+    assert a.keys() == b.keys()
+    for key in a:
+        torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
+
+
+def test_missing_template_faces_is_reported(ball_subject: Path, tmp_path: Path):
+    dest = tmp_path / "data" / "prepared" / "ball"
+    shutil.copytree(ball_subject, dest)  # the shared fixture's body has no faces
+    with pytest.raises(SmagaError, match="body_faces.npy"):
+        run_stage("train-lbs", _cfg(tmp_path))
+
+
+def test_bad_config_value_is_reported(tmp_path: Path):
+    with pytest.raises(SmagaError, match="lbs.skinning.mode"):
+        run_stage("train-lbs", _cfg(tmp_path, "lbs.skinning.mode=nearst"))

@@ -1,0 +1,99 @@
+"""train-smad end to end on the analytic ball subject: outputs, resume equivalence, training knobs."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+import torch
+
+from smaga.cli import run_stage
+from smaga.config import compose
+from smaga.graph.build import Gaussians, build_graph
+from smaga.graph.io import graph_path, save_graph
+from smaga.io.subject import PreparedSubject
+from smaga.smad.data import build_model
+from smaga.smad.simulator import SH_C0
+from smaga.smad.stage import render_config, train_clips
+from smaga.smad.train import Trainer, fit, window_length
+
+
+def ball_gaussians(n: int = 200) -> Gaussians:
+    """Gaussians on the ball of `make_ball_subject` at its first frame (centre (0, 0, 1.1), radius 0.25)."""
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(n, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    stripe = np.floor((d[:, 2] + 1) * 3) % 2
+    rgb = np.where(stripe[:, None] > 0, [0.9, 0.3, 0.2], [0.2, 0.4, 0.9])
+    return Gaussians(means=np.array([0, 0, 1.1]) + 0.25 * d, colours_dc=((rgb - 0.5) / SH_C0).astype(np.float32),
+                     opacity_logit=np.full(n, 2.0, np.float32), log_scales=np.full((n, 3), np.log(0.04), np.float32),
+                     quats=np.tile(np.array([1.0, 0, 0, 0], np.float32), (n, 1)))
+
+
+@pytest.fixture()
+def ball_root(tmp_path, ball_subject):
+    root = tmp_path / "root"
+    shutil.copytree(ball_subject, root / "data" / "prepared" / "ball")
+    return root
+
+
+def _cfg(root, *extra):
+    cfg = compose(["profile=tiny", f"paths.root={root}", "subject.name=ball", "smad.train.iterations=6", *extra])
+    save_graph(graph_path(cfg.paths, "ball"), build_graph(ball_gaussians(), cfg.graph.n_nodes, cfg.graph.k,
+                                                          cfg.graph.symmetric, cfg.graph.rho_a_scale))
+    return cfg
+
+
+def test_train_smad_stage_writes_model_log_and_renders(ball_root):
+    cfg = _cfg(ball_root)
+    run_stage("train-smad", cfg)
+    model_dir = ball_root / "models" / "smad" / "ball"
+    assert {"model.pt", "checkpoint.pt", "summary.json", "live"} <= {p.name for p in model_dir.iterdir()}
+    summary = json.loads((model_dir / "summary.json").read_text())
+    assert summary["iterations"] == 6 and np.isfinite(summary["final_losses"]["total"])
+    assert (model_dir / "live" / "metrics.json").is_file()
+    subject = PreparedSubject(ball_root / "data" / "prepared" / "ball")
+    renders = ball_root / "data" / "renders" / "ball" / "smad"
+    for name, split in subject.splits().items():
+        centres = np.load(renders / name / "centres.npy")
+        assert centres.shape == (len(split.frames), summary["nodes"], 3) and np.isfinite(centres).all()
+        for cam in split.cameras:
+            assert sorted(p.name for p in (renders / name / cam).iterdir()) == [f"{t:05d}.png" for t in split.frames]
+
+
+def _trainer(cfg):
+    subject = PreparedSubject(cfg.paths.prepared("ball"))
+    from smaga.graph.io import load_graph
+
+    clips = train_clips(subject, "cpu")
+    sim = build_model(cfg.smad, load_graph(graph_path(cfg.paths, "ball")), subject, [c.clip for c in clips], cfg.seed,
+                      "cpu")
+    return Trainer(cfg.smad, sim, clips, cfg.seed, render_config(cfg), "test")
+
+
+def test_resume_equals_uninterrupted_run(ball_root):
+    cfg = _cfg(ball_root)
+    full = _trainer(cfg)
+    h_full = fit(full, ball_root / "full.pt", None, progress=False)
+    part = _trainer(cfg)
+    fit(part, ball_root / "part.pt", None, stop_after=3, progress=False)
+    resumed = _trainer(cfg)  # a fresh process would build this from scratch
+    h_rest = fit(resumed, ball_root / "part.pt", None, progress=False)
+    assert resumed.iteration == 6 and len(h_rest) == 3
+    assert [h["total"] for h in h_rest] == [h["total"] for h in h_full[3:]]
+    for (k, a), b in zip(full.sim.state_dict().items(), resumed.sim.state_dict().values()):
+        assert torch.equal(a, b), k
+    assert h_full[-1]["rgb"] != h_full[0]["rgb"]  # it trained
+
+
+def test_training_knobs_are_read(ball_root):
+    cfg = _cfg(ball_root)
+    assert [window_length(cfg.smad, i) for i in (0, 3, 100)] == [1, 3, 3]  # tiny: 1 -> 3 over half of 6
+    base = fit(_trainer(cfg), ball_root / "a.pt", None, stop_after=2, progress=False)
+    for override in ("smad.train.noise_std=0.5", "smad.train.lr=0.01", "smad.train.grad_clip=1e-6",
+                     "smad.lambda_iso=5.0", "smad.lambda_damp=5.0", "smad.train.lr_appearance=0.1"):
+        other = fit(_trainer(_cfg(ball_root, override)), ball_root / f"{override}.pt", None, stop_after=2,
+                    progress=False)
+        assert other[-1]["total"] != base[-1]["total"], override
