@@ -102,8 +102,8 @@ nerf4d:
   features: 8
   hidden: 64
   time_res: 64
-  deform_res: 20
-  iterations: 2500
+  deform_res: 16
+  iterations: 2000
   rays: 1024
   views_per_batch: 16
   samples: 24
@@ -168,7 +168,7 @@ lbs:
     split_scale: 0.01
     prune_opacity: 0.02
   train:
-    iterations: 3000
+    iterations: 2500
     lr_means: 0.00016
     lr_means_final: 1.6e-06
     lr_scales: 0.005
@@ -180,7 +180,7 @@ lbs:
     log_every: 20
 graph:
   n_nodes: 2000
-  k: 8
+  k: 6
   symmetric: true
   rho_a_scale: 1.0
 smad:
@@ -200,9 +200,9 @@ smad:
   lambda_damp: 0.01
   lambda_fd: 0.01
   model:
-    latent: 48
+    latent: 32
     mlp_layers: 2
-    steps: 4
+    steps: 3
     pose_window: 4
     pose_latent: 16
     latent_code: 16
@@ -210,16 +210,16 @@ smad:
     frequency_hz: 2.0
     damping_ratio: 0.3
   train:
-    iterations: 1500
+    iterations: 600
     window_start: 1
     window_end: 8
-    window_ramp: 0.5
+    window_ramp: 0.3
     lr: 0.001
     lr_appearance: 0.005
     lr_decay: 0.1
     grad_clip: 1.0
     noise_std: 0.02
-    checkpoint_every: 250
+    checkpoint_every: 100
     log_every: 10
 evaluate:
   methods:
@@ -261,3 +261,95 @@ render:
   eps2d: 0.3
   near_plane: 0.01
   far_plane: 10000000000.0
+ablations:
+  rows:
+    A0:
+      about: base (vanilla GNN + pose deformation)
+      smad:
+        physics_reg: false
+        adaptive_stiffness: false
+        edge_features: false
+        latent_code: false
+      paper_nodes: null
+    A1:
+      about: + physical finite-difference regulariser
+      smad:
+        physics_reg: true
+        adaptive_stiffness: false
+        edge_features: false
+        latent_code: false
+      paper_nodes: null
+    A2:
+      about: + adaptive spring stiffness k_ij
+      smad:
+        physics_reg: true
+        adaptive_stiffness: true
+        edge_features: false
+        latent_code: false
+      paper_nodes: null
+    A3:
+      about: + message passing with edge features
+      smad:
+        physics_reg: true
+        adaptive_stiffness: true
+        edge_features: true
+        latent_code: false
+      paper_nodes: null
+    A4:
+      about: full model (+ latent code z_i)
+      smad: {}
+      paper_nodes: null
+    B0:
+      about: without velocity encoding
+      smad:
+        tau_v: 0
+      paper_nodes: null
+    B1:
+      about: tau_v = 1
+      smad:
+        tau_v: 1
+      paper_nodes: null
+    B2:
+      about: tau_v = 3
+      smad:
+        tau_v: 3
+      paper_nodes: null
+    B3:
+      about: tau_v = 7
+      smad:
+        tau_v: 7
+      paper_nodes: null
+    C0:
+      about: without SMAD (skeleton-driven nodes)
+      smad:
+        deformer: none
+        tau_v: 0
+        physics_reg: false
+        adaptive_stiffness: false
+        edge_features: false
+      paper_nodes: null
+    C1:
+      about: M = 5000 (paper scale)
+      smad: {}
+      paper_nodes: 5000
+    C2:
+      about: M = 10000 (paper scale)
+      smad: {}
+      paper_nodes: 10000
+    C3:
+      about: M = 20000 (paper scale)
+      smad: {}
+      paper_nodes: 20000
+    C5:
+      about: M = 100000 (paper scale)
+      smad: {}
+      paper_nodes: 100000
+    MLP:
+      about: autoregressive MLP deformer (no message passing)
+      smad:
+        deformer: mlp
+        edge_features: false
+      paper_nodes: null
+  row: ''
+  train_fraction: 0.2
+  split: test_pose

@@ -14,6 +14,7 @@ defaults:
   - graph: default
   - smad: default
   - render: default
+  - ablations: default
   - profile: default
   - override hydra/job_logging: stdout
 

@@ -19,8 +19,10 @@ def _options(group: str) -> list[str]:
 @pytest.mark.parametrize("profile", _options("profile"))
 @pytest.mark.parametrize("subject", _options("subject"))
 def test_every_subject_and_profile_composes(subject, profile):
-    cfg = compose([f"subject={subject}", f"profile={profile}"])
-    assert cfg.subject.name == subject
+    # `custom` (user data) has no name of its own: the user gives one
+    named = ["subject.name=mine"] if subject == "custom" else []
+    cfg = compose([f"subject={subject}", f"profile={profile}", *named])
+    assert cfg.subject.name == ("mine" if named else subject)
     assert cfg.profile.name == profile
 
 
@@ -29,7 +31,7 @@ def test_every_group_option_composes():
     assert {"subject", "profile", "synth", "paths"} <= set(groups)
     for group in groups:
         for option in _options(group):
-            compose([f"{group}={option}"])
+            compose([f"{group}={option}", *(["subject.name=mine"] if option == "custom" else [])])
 
 
 def test_profiles_scale_the_stages():

@@ -31,7 +31,7 @@ densify:
   split_scale: 0.01
   prune_opacity: 0.02
 train:
-  iterations: 3000
+  iterations: 2500
   lr_means: 1.6e-4
   lr_means_final: 1.6e-6
   lr_scales: 5.0e-3

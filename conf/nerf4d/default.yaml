@@ -9,8 +9,8 @@ plane_res: [32, 96]
 features: 8
 hidden: 64
 time_res: 64
-deform_res: 20
-iterations: 2500
+deform_res: 16
+iterations: 2000
 rays: 1024
 views_per_batch: 16
 samples: 24

@@ -25,3 +25,19 @@ graph:
 smad:
   model: {latent: 16, steps: 1, pose_window: 2, pose_latent: 4, latent_code: 4}
   train: {iterations: 12, window_end: 3, checkpoint_every: 6, log_every: 3}
+nerf4d:
+  hull_resolution: 32
+  plane_res: [16, 48]
+  time_res: 8
+  deform_res: 8
+  iterations: 120
+  rays: 512
+  views_per_batch: 8
+  samples: 16
+  log_every: 20
+distill:
+  grid_resolution: 48
+  time_samples: 4
+  n_gaussians: 800
+  template_gaussians: 800
+  threshold: 5.0

@@ -16,9 +16,9 @@ lambda_iso: 0.1
 lambda_damp: 0.01
 lambda_fd: 0.01
 model:
-  latent: 48
+  latent: 32
   mlp_layers: 2
-  steps: 4
+  steps: 3
   pose_window: 4
   pose_latent: 16
   latent_code: 16
@@ -26,14 +26,14 @@ physics:
   frequency_hz: 2.0
   damping_ratio: 0.3
 train:
-  iterations: 1500
+  iterations: 600
   window_start: 1
   window_end: 8
-  window_ramp: 0.5
+  window_ramp: 0.3
   lr: 0.001
   lr_appearance: 0.005
   lr_decay: 0.1
   grad_clip: 1.0
   noise_std: 0.02
-  checkpoint_every: 250
+  checkpoint_every: 100
   log_every: 10

@@ -27,6 +27,8 @@ STAGES: dict[str, str] = {
     "train-lbs": "smaga.lbs.stage:run",
     "graph": "smaga.graph.stage:run",
     "train-smad": "smaga.smad.stage:run",
+    "ablate": "smaga.ablations.stage:run",
+    "ablation-tables": "smaga.ablations.tables:run",
 }
 # verbs with their own argparse front end (not config driven)
 TOOLS: dict[str, str] = {

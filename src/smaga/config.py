@@ -14,6 +14,7 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
 from smaga.errors import SmagaError
+from smaga.ablations.config import AblationsConfig
 from smaga.distill.config import DistillConfig
 from smaga.evaluate.config import EvaluateConfig
 from smaga.extract.config import ExtractConfig
@@ -52,6 +53,7 @@ class SmagaConfig:
     evaluate: EvaluateConfig = field(default_factory=EvaluateConfig)
     report: ReportConfig = field(default_factory=ReportConfig)
     render: RenderConfig = field(default_factory=RenderConfig)
+    ablations: AblationsConfig = field(default_factory=AblationsConfig)
 
 
 class ConfigError(SmagaError):

@@ -1,16 +1,14 @@
-"""float64 finite-difference check of the hand-written C++ backward (and of the oracle)."""
+"""float64 finite-difference check of the hand-written C++ backward (the oracle's backward is autograd)."""
 
 from __future__ import annotations
 
-import pytest
 import torch
 
 from smaga.bench.scenes import front_camera
 from smaga.render import RenderConfig, render
 
 
-@pytest.mark.parametrize("backend", ["cpp", "torch"])
-def test_gradcheck_float64(cpp_ext, backend):
+def test_gradcheck_float64_cpp(cpp_ext):
     g = torch.Generator().manual_seed(0)
     n, size = 6, 16
     viewmat, K = front_camera(size, dtype=torch.float64)
@@ -20,7 +18,7 @@ def test_gradcheck_float64(cpp_ext, backend):
     opac = 0.3 + 0.6 * torch.rand(n, generator=g, dtype=torch.float64)
     colors = torch.rand(n, 3, generator=g, dtype=torch.float64)
     bg = torch.tensor([0.3, 0.2, 0.1], dtype=torch.float64)
-    cfg = RenderConfig(backend=backend)
+    cfg = RenderConfig(backend="cpp")
 
     def fn(means, quats, scales, opac, colors, bg):
         out = render(means, quats, scales, opac, colors, viewmat, K, size, size, bg, config=cfg)

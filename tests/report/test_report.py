@@ -76,10 +76,11 @@ def _chromium(*args: str, profile) -> subprocess.CompletedProcess:
     return subprocess.run([CHROMIUM, *flags, *args], capture_output=True, text=True, timeout=120, check=True)
 
 
-@pytest.mark.skipif(CHROMIUM is None, reason="chromium not installed (run `make browser`)")
 def test_page_renders_in_headless_chromium(page, tmp_path):
     from PIL import Image
 
+    # never skipped: `make setup` installs Debian's chromium, so a missing browser is a set-up failure
+    assert CHROMIUM is not None, "chromium not installed: run `make browser`"
     url = page.resolve().as_uri()
     dom = _chromium("--dump-dom", url, profile=tmp_path / "p1").stdout
     assert len(re.findall(r'<table class="metrics"', dom)) == len(SPLITS)

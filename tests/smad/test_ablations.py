@@ -132,6 +132,7 @@ def test_model_sizes_are_read():
     sim = make_sim(cfg)
     assert len(sim.core.update_fns) == 3 and sim.core.node_encoder[0].out_features == 12
     assert sim.pose_embed.window == 2
+    assert sim.codes.shape[1] == cfg.model.latent_code and sim.pose_embed.net[-2].out_features == cfg.model.pose_latent
     cfg.model.mlp_layers = 1
     assert len([m for m in make_sim(cfg).core.decoder if isinstance(m, torch.nn.Linear)]) == 2
 

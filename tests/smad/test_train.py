@@ -97,3 +97,24 @@ def test_training_knobs_are_read(ball_root):
         other = fit(_trainer(_cfg(ball_root, override)), ball_root / f"{override}.pt", None, stop_after=2,
                     progress=False)
         assert other[-1]["total"] != base[-1]["total"], override
+
+
+def test_schedule_checkpoint_and_log_knobs_are_read(ball_root, monkeypatch):
+    base = fit(_trainer(_cfg(ball_root)), ball_root / "b.pt", None, stop_after=3, progress=False)
+    decayed = fit(_trainer(_cfg(ball_root, "smad.train.lr_decay=1e-6")), ball_root / "c.pt", None, stop_after=3,
+                  progress=False)
+    assert decayed[-1]["total"] != base[-1]["total"]
+    saved = []
+    monkeypatch.setattr(Trainer, "save", lambda self, path: saved.append(self.iteration))
+    fit(_trainer(_cfg(ball_root, "smad.train.checkpoint_every=4")), ball_root / "d.pt", ball_root / "live",
+        progress=False)
+    assert saved == [4, 6]
+    rows = (ball_root / "live" / "plots" / "metrics" / "train" / "total.tsv").read_text().strip().splitlines()
+    assert [r.split("\t")[0] for r in rows[1:]] == ["3", "6"]  # tiny profile: log_every=3
+
+
+def test_initial_skinning_settings_are_read(ball_root):
+    a = _trainer(_cfg(ball_root)).sim.skinning_weights()
+    b = _trainer(_cfg(ball_root, "smad.bone_sigma=0.5")).sim.skinning_weights()
+    c = _trainer(_cfg(ball_root, "smad.bone_k=1")).sim.skinning_weights()
+    assert not torch.allclose(a, b) and ((c > 1e-3).sum(-1) == 1).all()

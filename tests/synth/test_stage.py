@@ -66,7 +66,7 @@ def test_synth_is_deterministic(tmp_path):
 
 @pytest.fixture(scope="module")
 def hem_motion() -> dict[str, float]:
-    """Hem speed relative to the pelvis (m/s) on the same dance clip, default-profile solver settings."""
+    """Unskinned hem speed (m/s) on the same dance clip, default-profile solver settings."""
     speeds = {}
     for preset in PRESETS:
         cfg = compose([f"subject={preset}", "synth.max_frames_per_clip=45"])
@@ -74,11 +74,11 @@ def hem_motion() -> dict[str, float]:
         garment = make_garment(body.rest_vertices, body.rest_joints, body.joint_names, cfg.subject.garment,
                                rings=cfg.synth.garment_rings, segments=cfg.synth.garment_segments)
         seq = simulate_sequence(ClipPlan("train", "dance_a", 1.0), body, garment, cfg.subject, cfg.synth)
-        speeds[preset] = seq.secondary.speed
+        speeds[preset] = seq.unskinned_speed
     return speeds
 
 
-SECONDARY_THRESHOLD = 0.15  # m/s of hem motion relative to the pelvis frame
+SECONDARY_THRESHOLD = 0.15  # m/s of hem motion that skinning does not explain
 
 
 @pytest.mark.parametrize("preset", LOOSE)

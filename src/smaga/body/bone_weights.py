@@ -63,21 +63,31 @@ def bone_distances(points: torch.Tensor, joints: torch.Tensor, parents: np.ndarr
         p = points[:, None, :]
     seg = ends - starts  # [S, 3]
     length2 = (seg * seg).sum(-1).clamp_min(1e-12)
-    s = (((p - starts) * seg).sum(-1) / length2).clamp(0.0, 1.0)  # [N, S] closest point parameter
-    d = (p - (starts + s[..., None] * seg)).norm(dim=-1)  # [N, S]
-    out = torch.full((d.shape[0], J), float("inf"), dtype=d.dtype, device=d.device)
-    return out.scatter_reduce(1, owner.expand_as(d), d, reduce="amin")
+    pa = p - starts  # [N, S, 3]
+    along = (pa * seg).sum(-1)  # [N, S]
+    s = (along / length2).clamp(0.0, 1.0)  # closest point parameter on each segment
+    # |pa - s seg|^2 expanded, so only two passes touch the [N, S, 3] buffer
+    d2 = ((pa * pa).sum(-1) - 2 * s * along + s * s * length2).clamp_min(0.0)
+    out = torch.full((d2.shape[0], J), float("inf"), dtype=d2.dtype, device=d2.device)
+    return out.scatter_reduce(1, owner.expand_as(d2), d2, reduce="amin").sqrt()
 
 
-def weights_from_distances(d: torch.Tensor, k: int, sigma: float) -> torch.Tensor:
-    """Gaussian falloff over the k nearest bones, normalised: [N, J] distances -> [N, J] weights (rows sum to 1)."""
+def sparse_weights(d: torch.Tensor, k: int, sigma: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """Gaussian falloff over the k nearest bones: [N, J] distances -> bone indices [N, k], weights [N, k].
+
+    Weights are non-negative, sum to one per row and decrease with the distance (nearest bone first).
+    """
     assert d.ndim == 2, f"distances {tuple(d.shape)} != [N, J]"
     if k < 1 or sigma <= 0:
         raise SmagaError(f"bone weights: k={k} must be >= 1 and sigma={sigma} > 0")
-    k = min(k, d.shape[1])
-    near, idx = torch.topk(d, k, dim=1, largest=False)
+    near, idx = torch.topk(d, min(k, d.shape[1]), dim=1, largest=False)
     # softmax subtracts the nearest bone's logit, so far-away points still get finite, normalised weights
-    w = torch.softmax(-(near * near) / (2.0 * sigma * sigma), dim=1)
+    return idx, torch.softmax(-(near * near) / (2.0 * sigma * sigma), dim=1)
+
+
+def weights_from_distances(d: torch.Tensor, k: int, sigma: float) -> torch.Tensor:
+    """Dense form of `sparse_weights`: [N, J] distances -> [N, J] weights (rows sum to 1, k non-zero)."""
+    idx, w = sparse_weights(d, k, sigma)
     return torch.zeros_like(d).scatter(1, idx, w)
 
 

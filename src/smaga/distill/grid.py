@@ -59,8 +59,10 @@ def _cells(points: np.ndarray, lo: np.ndarray, size: float) -> tuple[np.ndarray,
     return labels, int(labels.max()) + 1
 
 
-def voxel_clusters(points: np.ndarray, n: int, lo: np.ndarray, min_size: float) -> np.ndarray:
-    """Labels [M] grouping points [M, 3] into at most n cubic cells, the smallest cell side (>= min_size) that does.
+def voxel_clusters(points: np.ndarray, n: int, lo: np.ndarray, min_size: float) -> tuple[np.ndarray, float]:
+    """Group points [M, 3] into at most n cubic cells anchored at lo: labels [M] and the cell side used.
+
+    The side is the smallest (>= min_size, to bisection precision) that gives at most n occupied cells.
 
     A voxel-grid reduction: deterministic, O(M log M) per trial, and it spreads centres evenly over the
     surface where k-means would need O(M n) per iteration.
@@ -70,18 +72,18 @@ def voxel_clusters(points: np.ndarray, n: int, lo: np.ndarray, min_size: float) 
         raise SmagaError(f"distill: n_gaussians={n} must be >= 1")
     labels, count = _cells(points, lo, min_size)
     if count <= n:
-        return labels
+        return labels, min_size
     # the largest side puts every point in cell 0, so the bisection always has a feasible upper end
     small, large = min_size, float((points - lo).max()) + min_size
-    best = np.zeros(len(points), np.int64)
+    best, size = np.zeros(len(points), np.int64), large
     for _ in range(40):  # bisection on the cell side; 40 halvings reach float precision
         mid = 0.5 * (small + large)
         trial, count = _cells(points, lo, mid)
         if count <= n:
-            large, best = mid, trial
+            large, best, size = mid, trial, mid
         else:
             small = mid
-    return best
+    return best, size
 
 
 def cluster_means(values: np.ndarray, labels: np.ndarray, weights: np.ndarray) -> np.ndarray:

@@ -28,6 +28,7 @@ from smaga.distill.grid import (
 from smaga.distill.surface import coverage, dense_surface, precision, sample_surface
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
+from smaga.io.ply import GaussianPly, write_ply
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.model import CHECKPOINT, NeRF4D, load_checkpoint
@@ -35,6 +36,7 @@ from smaga.nerf4d.stage import METRICS as NERF_METRICS
 
 _TEMPLATE_GREY = 0.5  # the template carries no appearance; the LBS baseline learns its colours
 _SURFACE_SAMPLES = 200_000  # per mesh, for distances to the ground-truth surface
+_SH_C0 = 0.28209479177387814  # degree-0 real spherical harmonic: rgb = 0.5 + C0 * f_dc
 
 
 def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig) -> dict[str, np.ndarray]:
@@ -55,7 +57,7 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     pts, w = x[keep], density[keep]
     with torch.no_grad():  # colour of the canonical frame (view 0): the pose the Gaussians are placed in
         rgb = model.canonical(pts, torch.zeros(len(pts), dtype=torch.long))[1]
-    labels = voxel_clusters(pts.numpy().astype(np.float64), c.n_gaussians, grid.lo, grid.voxel)
+    labels, _ = voxel_clusters(pts.numpy().astype(np.float64), c.n_gaussians, grid.lo, grid.voxel)
     wn = w.numpy().astype(np.float64)
     means = cluster_means(pts.numpy().astype(np.float64), labels, wn)
     colours = cluster_means(rgb.numpy().astype(np.float64), labels, wn)
@@ -71,18 +73,17 @@ def template_gaussians(subject: PreparedSubject, frame: int, c: DistillConfig, s
 
 
 def write_gaussians(path: Path, g: dict[str, np.ndarray], opacity: float) -> None:
-    """Isotropic Gaussians as a standard 3DGS .ply (smaga.io.ply)."""
-    from smaga.io.ply import write_gaussians_ply
-
+    """Isotropic, unrotated Gaussians as a standard 3DGS .ply (colour as the degree-0 SH coefficient)."""
     K = len(g["means"])
-    write_gaussians_ply(
-        path,
-        means=g["means"].astype(np.float32),
-        rgb=np.clip(g["rgb"], 0.0, 1.0).astype(np.float32),
-        opacity=np.full(K, opacity, np.float32),
-        scales=np.repeat(g["scale"][:, None], 3, 1).astype(np.float32),
-        quats=np.tile(np.array([1.0, 0.0, 0.0, 0.0], np.float32), (K, 1)),
-    )
+    rgb = np.clip(g["rgb"], 0.0, 1.0)
+    write_ply(path, GaussianPly(
+        means=g["means"],
+        sh_dc=(rgb - 0.5) / _SH_C0,
+        sh_rest=np.zeros((K, 0, 3)),
+        opacity_logits=np.full(K, math.log(opacity / (1.0 - opacity))),
+        log_scales=np.repeat(np.log(g["scale"])[:, None], 3, 1),
+        quats=np.tile([1.0, 0.0, 0.0, 0.0], (K, 1)),
+    ))
 
 
 def pgi_metrics(subject: PreparedSubject, frame: int, pgi: np.ndarray, template: np.ndarray, radius: float,

@@ -68,7 +68,7 @@ class DensifyConfig:
 class LbsTrainConfig:
     """Optimisation (Adam, one training frame per iteration)."""
 
-    iterations: int = 3000
+    iterations: int = 2500
     lr_means: float = 1.6e-4  # metres per step scale (3DGS's position learning rate, scene extent ~1 m)
     lr_means_final: float = 1.6e-6  # exponential decay target of the position learning rate
     lr_scales: float = 5e-3  # log-scale

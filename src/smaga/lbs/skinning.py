@@ -22,6 +22,8 @@ from smaga.io.subject import Poses
 # treated as this size; the rotation within a (nearly) degenerate plane barely changes the covariance, so the
 # gradient lost there is negligible, while the exact 1/gap would be inf or NaN for isotropic Gaussians.
 _EIG_BROADENING = 1e-3
+# absolute floor of that width (m^2, a 1e-6 m standard deviation): keeps F finite when eigenvalues vanish
+_EIG_FLOOR = 1e-12
 
 
 def bone_transforms(poses: Poses, frames: list[int] | np.ndarray, canonical: int) -> torch.Tensor:
@@ -89,13 +91,16 @@ class _SymEig(torch.autograd.Function):
     @staticmethod
     def backward(ctx, g_evals: torch.Tensor, g_evecs: torch.Tensor) -> torch.Tensor:  # type: ignore[override]
         evals, evecs = ctx.saved_tensors
+        dtype = evals.dtype
+        # float64: for tiny Gaussians eps^2 underflows float32 and 0 / 0 would poison the parameters
+        evals, evecs, g_evals, g_evecs = (t.double() for t in (evals, evecs, g_evals, g_evecs))
         gap = evals[:, None, :] - evals[:, :, None]  # [N, 3, 3] l_j - l_i
-        eps = _EIG_BROADENING * (evals.abs()[:, None, :] + evals.abs()[:, :, None]) + 1e-30
+        eps = _EIG_BROADENING * (evals.abs()[:, None, :] + evals.abs()[:, :, None]) + _EIG_FLOOR
         F = gap / (gap * gap + eps * eps)
         inner = F * (evecs.transpose(1, 2) @ g_evecs)
         inner = inner + torch.diag_embed(g_evals)
         grad = evecs @ inner @ evecs.transpose(1, 2)
-        return 0.5 * (grad + grad.transpose(1, 2))
+        return (0.5 * (grad + grad.transpose(1, 2))).to(dtype)
 
 
 def covariance_to_quat_scale(cov: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -106,4 +111,4 @@ def covariance_to_quat_scale(cov: torch.Tensor) -> tuple[torch.Tensor, torch.Ten
     flip = torch.ones_like(evals)
     flip[:, 2] = torch.sign(torch.linalg.det(evecs.detach()))
     R = evecs * flip[:, None, :]
-    return matrix_to_quat(R), evals.clamp_min(1e-20).sqrt()
+    return matrix_to_quat(R), evals.clamp_min(_EIG_FLOOR).sqrt()

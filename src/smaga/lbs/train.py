@@ -83,8 +83,15 @@ def train_step(model: LbsAvatar, opt: torch.optim.Adam, data: TrainViews, state:
     out.means2d.retain_grad()
     l1 = (out.image[0] - data.images[view]).abs().mean()
     loss = l1 + cfg.skinning.reg_weight * posed.reg_skinning + cfg.non_rigid.reg_weight * posed.reg_offsets
+    if not torch.isfinite(loss):
+        raise SmagaError(f"train-lbs: loss became {loss.item()} at iteration {state.iteration}")
     opt.zero_grad(set_to_none=True)
     loss.backward()
+    # one non-finite gradient (a degenerate Gaussian) would turn its parameters, then the image, to NaN
+    for group in opt.param_groups:
+        for p in group["params"]:
+            if p.grad is not None:
+                torch.nan_to_num_(p.grad, nan=0.0, posinf=0.0, neginf=0.0)
     if cfg.densify.enabled:
         cam = data.cameras[data.views[view][0]]
         densify.accumulate(state.densify_state, out.means2d.grad[0], out.radii[0], cam.width, cam.height)
@@ -106,8 +113,6 @@ def train(model: LbsAvatar, data: TrainViews, cfg: LbsConfig, out_dir: Path, sta
                desc="train-lbs", dynamic_ncols=True)  # fmt: skip
     for _ in bar:
         losses = train_step(model, opt, data, state, cfg, rcfg)
-        if not math.isfinite(losses["l1"]):
-            raise SmagaError(f"train-lbs: loss became {losses['l1']} at iteration {state.iteration}")
         window.append(losses["l1"])
         state.iteration += 1
         if _densify_now(cfg, state.iteration):

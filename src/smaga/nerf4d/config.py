@@ -23,9 +23,9 @@ class NeRF4DConfig:
     hidden: int = 64  # width of the decoder MLP
     time_res: int = 64  # columns of the space-time planes (capped at the number of training frames)
     # residual deformation (an offset grid per time slice, zero at start and at the canonical frame)
-    deform_res: int = 20  # offset grid points along each side of the canonical box
+    deform_res: int = 16  # offset grid points along each side of the canonical box
     # ray batches and sampling
-    iterations: int = 2500
+    iterations: int = 2000
     rays: int = 1024  # rays per iteration
     views_per_batch: int = 16  # frames per iteration (rays split evenly between them)
     samples: int = 24  # samples per ray between the hull's near and far depth

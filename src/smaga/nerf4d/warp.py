@@ -4,9 +4,10 @@ The skeleton gives every bone j a rigid map M_tj = G_tj inv(G_cj) from the canon
 point's weights come from its distance to the bones (smaga.body.bone_weights), never from a body mesh, so
 points of a skirt or a coat get weights as readily as points on the skin.
 
-Backward (observation -> canonical), the direction the NeRF needs: an observed point x is taken back by every
-bone, y_j = inv(M_tj) x, and bone j's weight comes from the distance of y_j to bone j in the canonical pose
-(equal to the distance of x to the posed bone, because each bone moves rigidly); x_c = sum_j w_j y_j.
+Backward (observation -> canonical), the direction the NeRF needs: the weights of an observed point x come
+from its distance to the posed bones of frame t (equal to the canonical point's distance to the canonical
+bones, because each bone moves rigidly), and x_c = sum_j w_j inv(M_tj) x over its k nearest bones (blending
+the per-bone canonical copies, which keeps the result on the right side of every joint).
 Forward (canonical -> observation), used to carve the hull: x_t = sum_j w_j(x_c) M_tj x_c.
 """
 
@@ -15,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from smaga.body.bone_weights import bone_distances, bone_weights, weights_from_distances
+from smaga.body.bone_weights import bone_distances, sparse_weights
 from smaga.body.rotations import axis_angle_to_matrix
 from smaga.body.skeleton import forward_kinematics
 from smaga.io.subject import Poses
@@ -44,7 +45,8 @@ class SkeletonWarp:
             torch.as_tensor(poses.transl, dtype=torch.float64)[idx],
         )
         M = G @ torch.linalg.inv(G[0])[None]  # float64 so the inverse of a long chain stays exact
-        self.joints_c = joints[0].float()
+        self.joints = joints.float()  # [F, J, 3] posed joints of every frame
+        self.joints_c = self.joints[0]
         self.M = M.float()
         self.M_inv = torch.linalg.inv(M).float()
 
@@ -53,10 +55,8 @@ class SkeletonWarp:
         return len(self.frames)
 
     def canonical_weights(self, x_c: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """[N, 3] canonical points -> their k nearest bones [N, k] (long) and weights [N, k] (sparse form)."""
-        w = bone_weights(x_c, self.joints_c, self.parents, self.k, self.sigma)
-        val, idx = torch.topk(w, min(self.k, w.shape[1]), dim=1)
-        return idx, val
+        """[N, 3] canonical points -> their k nearest bones [N, k] (long) and weights [N, k]."""
+        return sparse_weights(bone_distances(x_c, self.joints_c, self.parents), self.k, self.sigma)
 
     @torch.no_grad()
     def forward(
@@ -65,17 +65,21 @@ class SkeletonWarp:
         """Canonical points [N, 3] -> their position [N, 3] at view v (weights reusable across views)."""
         assert x_c.ndim == 2 and x_c.shape[1] == 3, f"x_c {tuple(x_c.shape)} != [N, 3]"
         idx, val = self.canonical_weights(x_c) if weights is None else weights
-        blend = (val[..., None, None] * self.M[v, :, :3, :][idx]).sum(1)  # [N, 3, 4]
-        return (blend[..., :3] @ x_c[..., None])[..., 0] + blend[..., 3]
+        return _blend_apply(self.M[v], idx, val, x_c)
 
     @torch.no_grad()
     def canonicalise(self, x: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
         """Observed points [V, n, 3] of views [V] -> skeleton-canonicalised points [V, n, 3]."""
         assert x.ndim == 3 and x.shape[-1] == 3, f"x {tuple(x.shape)} != [V, n, 3]"
         assert views.shape == (x.shape[0],), f"views {tuple(views.shape)} != [{x.shape[0]}]"
-        Minv = self.M_inv[views]  # [V, J, 4, 4]
-        y = torch.einsum("vjab,vnb->vnja", Minv[..., :3, :3], x) + Minv[:, None, :, :3, 3]  # [V, n, J, 3]
-        V, n, J, _ = y.shape
-        d = bone_distances(y.reshape(V * n, J, 3), self.joints_c, self.parents)
-        w = weights_from_distances(d, self.k, self.sigma).reshape(V, n, J, 1)
-        return (w * y).sum(2)
+        out = torch.empty_like(x)
+        for i, v in enumerate(views.tolist()):
+            idx, val = sparse_weights(bone_distances(x[i], self.joints[v], self.parents), self.k, self.sigma)
+            out[i] = _blend_apply(self.M_inv[v], idx, val, x[i])
+        return out
+
+
+def _blend_apply(M: torch.Tensor, idx: torch.Tensor, val: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    """sum_k val_k M[idx_k] x for per-bone maps M [J, 4, 4], bones idx [N, k], weights val [N, k], x [N, 3]."""
+    blend = (val[..., None, None] * M[:, :3, :][idx]).sum(1)  # [N, 3, 4]
+    return (blend[..., :3] @ x[..., None])[..., 0] + blend[..., 3]

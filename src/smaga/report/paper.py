@@ -19,3 +19,10 @@ PSNR_BY_SPLIT = {"train": 28.64, "test_pose": 27.89, "ood": 26.51}
 
 # "velocity encoding reduces motion error spikes by approximately 35.5%" (frame-independent deformation spikes)
 SPIKE_REDUCTION = 0.355
+
+# the paper's ablation rows (PSNR, LPIPS) on its test sequences; B4 and C4 are the full model A4
+ABLATIONS = {
+    "A0": (25.21, 0.058), "A1": (26.05, 0.052), "A2": (26.44, 0.049), "A3": (27.12, 0.044), "A4": (27.89, 0.040),
+    "B0": (22.06, 0.067), "B4": (27.89, 0.040),
+    "C0": (24.29, 0.059), "C4": (27.89, 0.040),
+}

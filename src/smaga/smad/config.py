@@ -22,9 +22,9 @@ from dataclasses import dataclass, field
 class ModelConfig:
     """Sizes of the encode-process-decode network (GNS / MeshGraphNets style)."""
 
-    latent: int = 48  # width of node and edge latents and of every hidden layer
+    latent: int = 32  # width of node and edge latents and of every hidden layer
     mlp_layers: int = 2  # hidden layers per MLP
-    steps: int = 4  # message-passing (or, for deformer=mlp, residual node-MLP) steps, unshared weights
+    steps: int = 3  # message-passing (or, for deformer=mlp, residual node-MLP) steps, unshared weights
     pose_window: int = 4  # tau: frames Theta_{t-tau+1..t} embedded into e_i
     pose_latent: int = 16  # width of the pose embedding e_i
     latent_code: int = 16  # width of the learnable per-node code z_i (used when latent_code=true)
@@ -42,16 +42,16 @@ class PhysicsConfig:
 class TrainConfig:
     """Truncated backpropagation through rollout windows (HOOD / GNS recipe)."""
 
-    iterations: int = 1500  # optimiser steps, one rollout window each
+    iterations: int = 600  # optimiser steps, one rollout window each
     window_start: int = 1  # curriculum: window length at the first iteration
     window_end: int = 8  # ... growing linearly to this length
-    window_ramp: float = 0.5  # fraction of `iterations` over which the window grows
+    window_ramp: float = 0.3  # fraction of `iterations` over which the window grows
     lr: float = 1e-3  # Adam learning rate of the networks
     lr_appearance: float = 5e-3  # Adam learning rate of latent codes, skinning logits and physics params
     lr_decay: float = 0.1  # final / initial learning rate (exponential schedule)
     grad_clip: float = 1.0  # max global gradient norm
     noise_std: float = 0.02  # random-walk noise on the velocity history, in units of the velocity std
-    checkpoint_every: int = 250  # iterations between checkpoints (resume picks up the latest)
+    checkpoint_every: int = 100  # iterations between checkpoints (resume picks up the latest)
     log_every: int = 10  # iterations between DVCLive log lines
 
 

@@ -6,7 +6,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from smaga.body import BodyModel, Motion, load_motion, pose_body, resample, time_scale, with_rest_prefix
+import torch
+from scipy.spatial import cKDTree
+
+from smaga.body import BodyModel, Motion, load_motion, pose_body, resample, skin, time_scale, with_rest_prefix
 from smaga.synth.cloth import SecondaryMotion, secondary_motion_stat, simulate
 from smaga.synth.config import SubjectConfig, SynthConfig
 from smaga.synth.garment import Garment
@@ -31,7 +34,8 @@ class SimSequence:
     body_vertices: np.ndarray  # [T, V, 3] float32
     body_joints: np.ndarray  # [T, J, 3] float32
     garment_vertices: np.ndarray  # [T, Vg, 3] float32
-    secondary: SecondaryMotion  # of the hem over the clip part (after the rest prefix)
+    secondary: SecondaryMotion  # of the hem over the clip part (after the rest prefix), in the pelvis frame
+    unskinned_speed: float  # m/s: hem motion that skinning to the nearest body vertices does not explain
 
 
 def plan_clips(subject: SubjectConfig) -> list[ClipPlan]:
@@ -52,6 +56,25 @@ def build_motion(plan: ClipPlan, body: BodyModel, synth: SynthConfig) -> Motion:
     return with_rest_prefix(motion, synth.settle_frames, synth.blend_frames)
 
 
+def unskinned_speed(garment: Garment, cloth: np.ndarray, body: BodyModel, transforms: np.ndarray,
+                    fps: float, start: int) -> float:
+    """Mean speed (m/s) of the hem relative to where linear blend skinning would carry it.
+
+    Each hem vertex gets the skinning weights of its nearest rest body vertex (what an LBS avatar does);
+    the difference between the simulated hem and that skinned hem, differentiated in time, is the secondary
+    motion: ~0 for clothing that follows the body, large for a skirt that swings on.
+    Args:
+        cloth: [T, Vg, 3] simulated garment; transforms: [T, J, 4, 4] posed bone transforms.
+    """
+    assert cloth.ndim == 3 and transforms.shape[0] == cloth.shape[0], f"{cloth.shape} vs {transforms.shape}"
+    hem_rest = cloth[0, garment.hem].astype(np.float64)
+    _, nearest = cKDTree(body.rest_vertices).query(hem_rest)
+    weights = torch.from_numpy(body.weights[nearest].astype(np.float64))
+    skinned = skin(torch.from_numpy(hem_rest), weights, torch.from_numpy(transforms[start:].astype(np.float64)))
+    residual = cloth[start:, garment.hem].astype(np.float64) - skinned.numpy()
+    return float(np.linalg.norm(np.diff(residual, axis=0), axis=-1).mean() * fps)
+
+
 def simulate_sequence(plan: ClipPlan, body: BodyModel, garment: Garment, subject: SubjectConfig,
                       synth: SynthConfig) -> SimSequence:
     motion = build_motion(plan, body, synth)
@@ -60,9 +83,11 @@ def simulate_sequence(plan: ClipPlan, body: BodyModel, garment: Garment, subject
                      subject.garment)
     start = synth.settle_frames + synth.blend_frames
     stat = secondary_motion_stat(cloth, posed.joints, body.joint_names, synth.fps, garment.hem, start=start)
-    return SimSequence(plan, motion, posed.vertices, posed.joints, cloth, stat)
+    free = unskinned_speed(garment, cloth, body, posed.transforms, synth.fps, start)
+    return SimSequence(plan, motion, posed.vertices, posed.joints, cloth, stat, free)
 
 
 def summary(seq: SimSequence) -> dict:
     return {"name": seq.plan.name, "clip": seq.plan.spec, "split": seq.plan.split, "speed": seq.plan.speed,
-            "frames": int(seq.motion.num_frames), "secondary_motion": asdict(seq.secondary)}
+            "frames": int(seq.motion.num_frames), "secondary_motion": asdict(seq.secondary),
+            "unskinned_hem_speed": seq.unskinned_speed}

@@ -1,0 +1,4 @@
+# C1: the full model with the paper's M = 5000 nodes, scaled to the profile by graph.n_nodes / 40000
+# (smaga.ablations.rows.row_nodes). C4 (M = 40k) is A4.
+about: M = 5000 (paper scale)
+paper_nodes: 5000

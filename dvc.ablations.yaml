@@ -1,0 +1,48 @@
+# The ablation stages, for the lead to merge into dvc.yaml under `stages:` (docs/ablations.md).
+# One cached stage per row (a dict foreach gives named rows: ablate@A0, ablate@B3, ...): each declares only its
+# own row's params plus the shared keys that row reads, so editing ablations.rows.B2 reruns ablate@B2 (and the
+# tables) and nothing else. `make ablations` runs `dvc repro ablation-tables`, which pulls every row in.
+stages:
+  ablate:
+    foreach: ${ablations.rows}
+    do:
+      cmd: smaga ablate --params params.yaml ablations.row=${key}
+      deps:
+        - src/smaga/ablations/config.py
+        - src/smaga/ablations/rows.py
+        - src/smaga/ablations/stage.py
+        - src/smaga/graph
+        - src/smaga/smad
+        - src/smaga/evaluate
+        - src/smaga/render
+        - src/smaga/body
+        - src/smaga/io
+        - ${paths.root}/data/prepared/${subject.name}
+        - ${paths.root}/data/canonical/${subject.name}
+      params:
+        - ablations.rows.${key}
+        - ablations.train_fraction
+        - seed
+        - device
+        - threads
+        - subject
+        - graph
+        - smad
+        - evaluate
+        - render
+      outs:
+        - ${paths.root}/data/ablations/${subject.name}/${key}
+  ablation-tables:
+    cmd: smaga ablation-tables --params params.yaml
+    deps:
+      - src/smaga/ablations
+      - src/smaga/report/paper.py
+      - src/smaga/report/media.py
+      - ${paths.root}/data/ablations/${subject.name}
+    params:
+      - ablations
+      - subject.name
+      - graph.n_nodes
+      - evaluate.splits
+    outs:
+      - ${paths.root}/reports/ablations

@@ -1,0 +1,34 @@
+"""Schema of the `ablations` group (conf/ablations/): the rows, the row to run, and the rows' training budget.
+
+A row is a named variant of the full model: the `smad.*` fields it changes and, for the node-count rows (table
+C), the paper's node count M, scaled to the profile (smaga.ablations.rows.row_nodes). Which row appears in which
+table is fixed by its name (smaga.ablations.tables): A* components, B* velocity window, C* node count, MLP the
+autoregressive MLP deformer; A4 is the full model and also stands in as B4, C4 and the GNN of the extrapolation
+table (the paper's B4 and C4 are the same configuration, with the same numbers).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Dict, Optional
+
+from omegaconf import MISSING
+
+
+@dataclass
+class RowConfig:
+    """One ablation row (conf/ablations/rows/<name>.yaml)."""
+
+    about: str = MISSING  # one line shown in the tables, e.g. "+ adaptive spring stiffness k_ij"
+    smad: Dict[str, Any] = field(default_factory=dict)  # overrides of the smad group (nested keys allowed)
+    paper_nodes: Optional[int] = None  # table C: the paper's M; null keeps the profile's graph.n_nodes
+
+
+@dataclass
+class AblationsConfig:
+    """The ablation study of one subject (docs/ablations.md)."""
+
+    rows: Dict[str, RowConfig] = field(default_factory=dict)  # name -> row; dvc.yaml runs one stage per name
+    row: str = ""  # the row `smaga ablate` runs (ablations.row=A0); the tables stage reads every row
+    train_fraction: float = 1.0  # each row trains round(fraction * smad.train.iterations) iterations (>= 1)
+    split: str = "test_pose"  # split of tables A, B, C (the paper's ablation numbers are its test numbers)
