@@ -21,7 +21,7 @@ stages:
         - ${paths.root}/data/canonical/${subject.name}
       params:
         - ablations.rows.${key}
-        - ablations.train_fraction
+        - ablations.budget
         - seed
         - device
         - threads

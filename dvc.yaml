@@ -1,5 +1,9 @@
 # The pipeline. Each stage runs `smaga <verb> --params params.yaml` (params.yaml = conf/ composed by
 # `make params`, or by `dvc exp run -S ...`), lists its own code as a dependency and only the params it reads.
+vars:
+  # `smaga extract` input for a user's own subject (docs/extract.md); the stage is frozen until unfrozen
+  - user_subject: {name: my_subject, source: video, input: data/raw/my_video.mp4}
+
 stages:
   synth:
     cmd: smaga synth --params params.yaml
@@ -13,3 +17,152 @@ stages:
       - synth
     outs:
       - ${paths.root}/data/prepared/${subject.name}
+
+  extract:
+    frozen: true  # never part of the synthetic default; `dvc unfreeze extract` once user_subject is set
+    cmd: >-
+      smaga extract --params params.yaml subject.name=${user_subject.name} subject.kind=extracted
+      extract.source=${user_subject.source} extract.input=${user_subject.input}
+    deps:
+      - src/smaga/extract
+      - ${user_subject.input}
+    params:
+      - extract
+    outs:
+      - ${paths.root}/data/prepared/${user_subject.name}
+
+  nerf4d:
+    cmd: smaga nerf4d --params params.yaml
+    deps:
+      - src/smaga/nerf4d
+      - src/smaga/body
+      - src/smaga/io
+      - ${paths.root}/data/prepared/${subject.name}
+    params:
+      - seed
+      - device
+      - threads
+      - subject.name
+      - nerf4d
+    outs:
+      - ${paths.root}/models/nerf4d/${subject.name}
+
+  distill:
+    cmd: smaga distill --params params.yaml
+    deps:
+      - src/smaga/distill
+      - src/smaga/nerf4d
+      - src/smaga/io
+      - ${paths.root}/data/prepared/${subject.name}
+      - ${paths.root}/models/nerf4d/${subject.name}
+    params:
+      - seed
+      - subject.name
+      - distill
+    outs:
+      - ${paths.root}/data/canonical/${subject.name}/gaussians.ply
+      - ${paths.root}/data/canonical/${subject.name}/template.ply
+    metrics:
+      - ${paths.root}/data/canonical/${subject.name}/pgi_metrics.json:
+          cache: false
+
+  graph:
+    cmd: smaga graph --params params.yaml
+    deps:
+      - src/smaga/graph
+      - src/smaga/io
+      - ${paths.root}/data/canonical/${subject.name}/gaussians.ply
+    params:
+      - subject.name
+      - graph
+    outs:
+      - ${paths.root}/data/graph/${subject.name}
+
+  train_smad:
+    cmd: smaga train-smad --params params.yaml
+    deps:
+      - src/smaga/smad
+      - src/smaga/graph
+      - src/smaga/body
+      - src/smaga/render
+      - src/smaga/io
+      - ${paths.root}/data/prepared/${subject.name}
+      - ${paths.root}/data/graph/${subject.name}
+    params:
+      - seed
+      - device
+      - threads
+      - subject.name
+      - smad
+      - render
+    outs:
+      - ${paths.root}/models/${smad.method}/${subject.name}:
+          persist: true
+      - ${paths.root}/data/renders/${subject.name}/${smad.method}
+
+  train_lbs:
+    cmd: smaga train-lbs --params params.yaml
+    deps:
+      - src/smaga/lbs
+      - src/smaga/render
+      - src/smaga/body
+      - src/smaga/io
+      - ${paths.root}/data/prepared/${subject.name}
+    params:
+      - seed
+      - device
+      - threads
+      - subject.name
+      - lbs
+      - render
+    outs:
+      - ${paths.root}/models/lbs/${subject.name}:
+          persist: true
+      - ${paths.root}/data/renders/${subject.name}/lbs
+
+  evaluate:
+    foreach: ${evaluate.methods}
+    do:
+      cmd: smaga evaluate --params params.yaml "evaluate.methods=[${item}]"
+      deps:
+        - src/smaga/evaluate
+        - src/smaga/io
+        - ${paths.root}/data/prepared/${subject.name}
+        - ${paths.root}/data/renders/${subject.name}/${item}
+      params:
+        - subject.name
+        - evaluate.splits
+        - evaluate.mask_mode
+        - evaluate.background
+        - evaluate.crop
+        - evaluate.crop_margin
+        - evaluate.lpips
+        - evaluate.lpips_net
+        - evaluate.ssim
+        - evaluate.lpips_proxy
+        - evaluate.motion
+      outs:
+        - ${paths.root}/reports/metrics/${subject.name}/${item}.frames.csv:
+            cache: false
+        - ${paths.root}/reports/metrics/${subject.name}/${item}.geometry.csv:
+            cache: false
+      metrics:
+        - ${paths.root}/reports/metrics/${subject.name}/${item}.json:
+            cache: false
+
+  report:
+    cmd: smaga report --params params.yaml
+    deps:
+      - src/smaga/report
+      - src/smaga/evaluate/renders.py
+      - src/smaga/io
+      - ${paths.root}/data/prepared/${subject.name}
+      - ${paths.root}/data/renders/${subject.name}
+      - ${paths.root}/reports/metrics/${subject.name}
+    params:
+      - subject.name
+      - evaluate.methods
+      - report
+    outs:
+      - ${paths.root}/reports/index.html:
+          cache: false

@@ -351,5 +351,12 @@ ablations:
         edge_features: false
       paper_nodes: null
   row: ''
-  train_fraction: 0.2
+  budget:
+    smad:
+      train:
+        iterations: 200
+        window_end: 4
+        checkpoint_every: 50
+    graph:
+      n_nodes: 500
   split: test_pose

@@ -16,9 +16,8 @@ defaults:
   - rows@rows.C3: C3
   - rows@rows.C5: C5
   - rows@rows.MLP: MLP
+  # the rows' budget follows the profile (conf/ablations/budget/<profile>.yaml; a new profile needs one)
+  - budget: ${profile}
   - _self_
 row: ""
-# The rows' training budget under the CPU profiles: each row trains this fraction of smad.train.iterations, so
-# the 15 rows of `make ablations` fit in 90 minutes on 2 cores (docs/ablations.md). The paper profile sets 1.0.
-train_fraction: 0.2
 split: test_pose

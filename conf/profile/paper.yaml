@@ -21,3 +21,19 @@ graph:
 smad:
   model: {latent: 128, steps: 10, pose_window: 8, pose_latent: 32, latent_code: 32}
   train: {iterations: 20000, checkpoint_every: 1000, log_every: 50}
+nerf4d:
+  hull_resolution: 128
+  plane_res: [64, 256]
+  features: 16
+  hidden: 128
+  time_res: 150
+  deform_res: 32
+  iterations: 20000
+  rays: 8192
+  views_per_batch: 32
+  samples: 64
+distill:
+  grid_resolution: 256
+  time_samples: 0
+  n_gaussians: 200000
+  template_gaussians: 200000

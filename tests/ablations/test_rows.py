@@ -8,13 +8,14 @@ import pytest
 import yaml
 from omegaconf import OmegaConf
 
-from smaga.ablations.rows import FULL_ROW, all_rows, method_name, row_config, row_nodes
+from smaga.ablations.rows import FULL_ROW, all_rows, budgeted, method_name, row_config, row_nodes
 from smaga.config import compose
 from smaga.errors import SmagaError
 from tests.conftest import REPO
 
 BASE = compose([])
 ROWS = all_rows(BASE)
+BUDGETED = budgeted(BASE)
 SWITCHES = ("physics_reg", "adaptive_stiffness", "edge_features", "latent_code")
 
 
@@ -33,11 +34,11 @@ def _diff(a: dict, b: dict, prefix: str = "") -> set[str]:
 
 
 def _changed(name: str) -> set[str]:
-    """Dotted keys in which row `name` differs from the base config (method and training budget aside)."""
-    base = dataclasses.replace(BASE, ablations=ROWS[name].ablations)
+    """Dotted keys in which row `name` differs from the budgeted base config (its method name aside)."""
+    base = dataclasses.replace(BUDGETED, ablations=ROWS[name].ablations)
     changed = _diff(OmegaConf.to_container(OmegaConf.structured(base)),
                     OmegaConf.to_container(OmegaConf.structured(ROWS[name])))
-    return changed - {"smad.method", "smad.train.iterations", "smad.train.checkpoint_every", "smad.train.log_every"}
+    return changed - {"smad.method"}
 
 
 def test_the_paper_rows_exist_and_every_row_has_its_own_method():
@@ -61,8 +62,9 @@ def test_table_b_changes_only_the_velocity_window():
 
 def test_table_c_scales_the_paper_node_count_by_the_profile():
     assert row_nodes(40_000, 2000) == 2000 and row_nodes(5000, 2000) == 250 and row_nodes(100_000, 150) == 375
-    nodes = [ROWS[n].graph.n_nodes for n in ("C1", "C2", "C3")] + [ROWS[FULL_ROW].graph.n_nodes, ROWS["C5"].graph.n_nodes]
-    assert nodes == sorted(nodes) and len(set(nodes)) == 5 and nodes[3] == BASE.graph.n_nodes
+    nodes = [ROWS[n].graph.n_nodes for n in ("C1", "C2", "C3", FULL_ROW, "C5")]
+    full = BASE.ablations.budget.graph["n_nodes"]
+    assert nodes == [row_nodes(m, full) for m in (5000, 10_000, 20_000, 40_000, 100_000)] and len(set(nodes)) == 5
     assert all(_changed(n) == {"graph.n_nodes"} for n in ("C1", "C2", "C3", "C5"))
     tiny = all_rows(compose(["profile=tiny"]))
     assert tiny["C1"].graph.n_nodes == round(5000 * 150 / 40_000)
@@ -72,17 +74,21 @@ def test_table_c_scales_the_paper_node_count_by_the_profile():
 @pytest.mark.parametrize("row, preset", [("A0", "a0"), ("B0", "b0"), ("C0", "c0"), ("MLP", "mlp")])
 def test_rows_agree_with_the_smad_presets(row, preset):
     """conf/smad/<preset>.yaml is the same variant for `smaga train-smad smad=<preset>`: the two must not drift."""
-    want = _smad(compose([f"smad={preset}"]))
-    got = _smad(ROWS[row])
-    assert _diff(want, got) <= {"method", "train.iterations", "train.checkpoint_every", "train.log_every"}
+    want = _smad(budgeted(compose([f"smad={preset}"])))
+    assert _diff(want, _smad(ROWS[row])) == {"method"}
 
 
-def test_train_fraction_scales_every_row():
-    cfg = compose(["ablations.train_fraction=0.1", "smad.train.iterations=50", "smad.train.log_every=10"])
-    row = row_config(cfg, "B1")
-    assert row.smad.train.iterations == 5 and row.smad.train.log_every == 5 and row.smad.train.checkpoint_every == 5
-    with pytest.raises(SmagaError, match="train_fraction"):
-        row_config(compose(["ablations.train_fraction=0"]), "B1")
+def test_the_budget_applies_to_every_row_and_only_to_rows():
+    budget = BASE.ablations.budget
+    assert budget.smad and budget.graph, "the default CPU profile must shrink the rows"
+    for cfg in ROWS.values():
+        assert cfg.smad.train.iterations == budget.smad["train"]["iterations"] != BASE.smad.train.iterations
+    assert all(c.graph.n_nodes == budget.graph["n_nodes"] for n, c in ROWS.items() if n[0] != "C" or n == "C0")
+    tiny, paper = compose(["profile=tiny"]), compose(["profile=paper"])
+    assert all_rows(tiny)[FULL_ROW].smad.train.iterations == tiny.smad.train.iterations
+    assert all_rows(paper)["C1"].graph.n_nodes == 5000  # the paper profile runs the paper's M
+    with pytest.raises(SmagaError, match=r"ablations.budget.*n_node"):
+        budgeted(compose(["+ablations.budget.graph.n_node=3"]))
 
 
 def test_bad_rows_fail_naming_the_row_and_key():

@@ -121,9 +121,9 @@ def test_learn_skinning_and_physics_initialisation_are_read():
     cfg = small_config()
     cfg.physics.frequency_hz = 1.0
     sim = make_sim(cfg)
-    assert float(sim.log_k_pin[0]) == pytest.approx(math.log((2 * math.pi) ** 2))
+    assert float(sim.log_k_pin[0].detach()) == pytest.approx(math.log((2 * math.pi) ** 2))
     cfg.physics.damping_ratio = 0.5
-    assert float(make_sim(cfg).log_gamma[0]) == pytest.approx(math.log(2 * 0.5 * 2 * math.pi))
+    assert float(make_sim(cfg).log_gamma[0].detach()) == pytest.approx(math.log(2 * 0.5 * 2 * math.pi))
 
 
 def test_model_sizes_are_read():

@@ -1,7 +1,7 @@
-"""Schema of the `ablations` group (conf/ablations/): the rows, the row to run, and the rows' training budget.
+"""Schema of the `ablations` group (conf/ablations/): the rows, the row to run, and the rows' budget.
 
 A row is a named variant of the full model: the `smad.*` fields it changes and, for the node-count rows (table
-C), the paper's node count M, scaled to the profile (smaga.ablations.rows.row_nodes). Which row appears in which
+C), the paper's node count M, scaled to the budget's node count (smaga.ablations.rows.row_nodes). Which row appears in which
 table is fixed by its name (smaga.ablations.tables): A* components, B* velocity window, C* node count, MLP the
 autoregressive MLP deformer; A4 is the full model and also stands in as B4, C4 and the GNN of the extrapolation
 table (the paper's B4 and C4 are the same configuration, with the same numbers).
@@ -25,10 +25,22 @@ class RowConfig:
 
 
 @dataclass
+class BudgetConfig:
+    """What every row changes before its own overrides: the profile's ablation budget (conf/ablations/budget/).
+
+    Picked by the profile's name, so `profile=tiny` / `profile=paper` get their own (empty: rows at that
+    profile's sizes) and the default CPU profile gets rows small enough for `make ablations` on 2 cores.
+    """
+
+    smad: Dict[str, Any] = field(default_factory=dict)  # overrides of the smad group for every row
+    graph: Dict[str, Any] = field(default_factory=dict)  # overrides of the graph group (n_nodes = the C4 size)
+
+
+@dataclass
 class AblationsConfig:
     """The ablation study of one subject (docs/ablations.md)."""
 
     rows: Dict[str, RowConfig] = field(default_factory=dict)  # name -> row; dvc.yaml runs one stage per name
     row: str = ""  # the row `smaga ablate` runs (ablations.row=A0); the tables stage reads every row
-    train_fraction: float = 1.0  # each row trains round(fraction * smad.train.iterations) iterations (>= 1)
+    budget: BudgetConfig = field(default_factory=BudgetConfig)  # applied to every row, before the row itself
     split: str = "test_pose"  # split of tables A, B, C (the paper's ablation numbers are its test numbers)

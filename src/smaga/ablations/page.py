@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import jinja2
+from omegaconf import OmegaConf
 import pandas as pd
 
 from smaga.ablations.rows import FULL_ROW, PAPER_FULL_NODES
@@ -77,6 +79,7 @@ def render_page(cfg: SmagaConfig, tables: dict[str, pd.DataFrame], verdicts: lis
     return env.get_template("ablations.html.j2").render(
         subject=cfg.subject.name, profile=cfg.profile.name, split=cfg.ablations.split, sections=sections,
         verdicts=verdicts, held=sum(v["held"] for v in verdicts),
-        scale=f"{cfg.graph.n_nodes} / {PAPER_FULL_NODES} = {cfg.graph.n_nodes / PAPER_FULL_NODES:g}",
-        iterations=full.smad.train.iterations, fraction=cfg.ablations.train_fraction,
+        scale=f"{full.graph.n_nodes} / {PAPER_FULL_NODES} = {full.graph.n_nodes / PAPER_FULL_NODES:g}",
+        iterations=full.smad.train.iterations, window=full.smad.train.window_end,
+        budget=json.dumps(OmegaConf.to_container(OmegaConf.structured(cfg.ablations.budget))),
     )

@@ -33,8 +33,8 @@ def bone_segments(joints: torch.Tensor, parents: np.ndarray | torch.Tensor) -> t
         raise SmagaError(f"skeleton parents {parents.tolist()}: expected [J] indices in [-1, {J})")
     child = torch.nonzero(parents >= 0).flatten()
     leaves = torch.tensor([j for j in range(J) if not bool((parents == j).any())], dtype=torch.long)
-    owner = torch.cat([parents[child], leaves])
-    ends_idx = torch.cat([child, leaves])
+    owner = torch.cat([parents[child], leaves]).to(joints.device)
+    ends_idx = torch.cat([child, leaves]).to(joints.device)
     return joints[..., owner, :], joints[..., ends_idx, :], owner
 
 

@@ -28,7 +28,8 @@ def time_averaged_density(model: NeRF4D, points: torch.Tensor, times: torch.Tens
     """Canonical points [P, 3] -> mean density [P] (1/m) over the view indices `times` [K]."""
     assert points.ndim == 2 and points.shape[1] == 3, f"points {tuple(points.shape)} != [P, 3]"
     assert times.ndim == 1 and len(times) > 0, f"times {tuple(times.shape)} != [K], K > 0"
-    out = torch.zeros(points.shape[0])
+    out = torch.zeros(points.shape[0], device=points.device)
+    times = times.to(points.device)
     per = max(chunk // len(times), 1)  # points per chunk, so that a chunk holds `chunk` (point, time) pairs
     for s in range(0, points.shape[0], per):
         x = points[s : s + per]

@@ -39,7 +39,8 @@ _SURFACE_SAMPLES = 200_000  # per mesh, for distances to the ground-truth surfac
 _SH_C0 = 0.28209479177387814  # degree-0 real spherical harmonic: rgb = 0.5 + C0 * f_dc
 
 
-def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig) -> dict[str, np.ndarray]:
+def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig,
+                      device: str = "cpu") -> dict[str, np.ndarray]:
     """Canonical Gaussians of a trained model: means [K, 3], rgb [K, 3], scale [K] (isotropic, metres)."""
     hi = hull.lo + np.asarray(hull.shape) * hull.voxel
     grid = Grid.around(hull.lo, hi, c.grid_resolution)
@@ -47,7 +48,8 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     inside = hull.lookup(hull_occ, x)  # the NeRF never puts matter outside its hull
     times = frame_samples(model.n_times, c.time_samples)
     density = torch.zeros(x.shape[0])
-    density[inside] = time_averaged_density(model, x[inside], times)
+    model = model.to(device)
+    density[inside] = time_averaged_density(model, x[inside].to(device), times).cpu()
     keep = threshold_shell(density.reshape(grid.shape).numpy(), c.threshold, c.shell / grid.voxel).reshape(-1)
     if not keep.any():
         raise SmagaError(
@@ -56,7 +58,7 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
         )
     pts, w = x[keep], density[keep]
     with torch.no_grad():  # colour of the canonical frame (view 0): the pose the Gaussians are placed in
-        rgb = model.canonical(pts, torch.zeros(len(pts), dtype=torch.long))[1]
+        rgb = model.canonical(pts.to(device), torch.zeros(len(pts), dtype=torch.long, device=device))[1].cpu()
     labels, _ = voxel_clusters(pts.numpy().astype(np.float64), c.n_gaussians, grid.lo, grid.voxel)
     wn = w.numpy().astype(np.float64)
     means = cluster_means(pts.numpy().astype(np.float64), labels, wn)
@@ -114,7 +116,7 @@ def run(cfg: SmagaConfig) -> None:
     model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     frame = int(meta["frames"][0])  # the canonical frame: the first training frame
-    pgi = distill_gaussians(model, hull, hull_occ, c)
+    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device)
     has_gt = subject.has_gt()
     template = template_gaussians(subject, frame, c, cfg.seed) if has_gt else None
     out = cfg.paths.canonical(subject.name)

@@ -26,7 +26,6 @@ from smaga.lbs.model import LbsAvatar
 from smaga.lbs.renders import render_split
 from smaga.lbs.template import load_template
 from smaga.lbs.train import CHECKPOINT, FingerprintMismatch, TrainState, build_optimizer, load_checkpoint, train
-from smaga.render import RenderConfig
 
 METHOD = "lbs"
 
@@ -39,7 +38,9 @@ def fingerprint(cfg: SmagaConfig) -> str:
         lbs.pop(key)
     for key in ("checkpoint_every", "log_every"):
         lbs["train"].pop(key)
-    doc = {"lbs": lbs, "seed": cfg.seed, "subject": cfg.subject.name, "threads": cfg.threads, "device": cfg.device}
+    render = OmegaConf.to_container(OmegaConf.structured(cfg.render))
+    doc = {"lbs": lbs, "render": render, "seed": cfg.seed, "subject": cfg.subject.name, "threads": cfg.threads,
+           "device": cfg.device}
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -53,7 +54,7 @@ def run(cfg: SmagaConfig) -> None:
     torch.manual_seed(cfg.seed)  # network initialisation
     model = LbsAvatar(cfg.lbs, template, np.random.default_rng(cfg.seed)).to(device)
     data = train_views(subject, subject.splits()["train"], canonical).to(device)
-    rcfg = RenderConfig()
+    rcfg = cfg.render
 
     out_dir = cfg.paths.models("lbs", cfg.subject.name)
     out_dir.mkdir(parents=True, exist_ok=True)

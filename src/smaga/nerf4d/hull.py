@@ -44,8 +44,8 @@ class Grid:
     def lookup(self, occupancy: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
         """Nearest-voxel value of a bool grid `occupancy` [X, Y, Z] at points [..., 3]; False outside."""
         assert occupancy.shape == self.shape, f"occupancy {tuple(occupancy.shape)} != {self.shape}"
-        ijk = torch.floor((x - torch.as_tensor(self.lo, dtype=x.dtype)) / self.voxel).long()
-        size = torch.as_tensor(self.shape)
+        ijk = torch.floor((x - torch.as_tensor(self.lo, dtype=x.dtype, device=x.device)) / self.voxel).long()
+        size = torch.as_tensor(self.shape, device=x.device)
         inside = ((ijk >= 0) & (ijk < size)).all(-1)
         ijk = torch.minimum(ijk.clamp_min(0), size - 1)
         return inside & occupancy[ijk[..., 0], ijk[..., 1], ijk[..., 2]]

@@ -94,10 +94,11 @@ def render_rays(
         f"dirs {tuple(dirs.shape)}, near {tuple(near.shape)}, far {tuple(far.shape)} vs origins {(V, R, 3)}"
     )
     assert views.shape == (V,), f"views {tuple(views.shape)} != [{V}]"
-    S = samples
-    u = torch.rand(V, R, S, generator=generator) if generator is not None else torch.full((V, R, S), 0.5)
+    S, dev = samples, origins.device
+    # the jitter is drawn on the CPU generator so a seed gives the same samples on every device
+    u = torch.rand(V, R, S, generator=generator).to(dev) if generator is not None else torch.full((V, R, S), 0.5, device=dev)
     step = (far - near) / S  # [V, R]
-    s = near[..., None] + (torch.arange(S, dtype=torch.float32) + u) * step[..., None]  # [V, R, S]
+    s = near[..., None] + (torch.arange(S, dtype=torch.float32, device=dev) + u) * step[..., None]  # [V, R, S]
     pts = origins[:, :, None] + s[..., None] * dirs[:, :, None]  # [V, R, S, 3]
     x_sk = warp.canonicalise(pts.reshape(V, R * S, 3), views).reshape(V, R, S, 3)
     keep = grid.lookup(occupancy, x_sk)  # [V, R, S]
@@ -110,8 +111,8 @@ def render_rays(
         sigma = model.canonical(xk + off, view_of)[0]
     delta = (step * dirs.norm(dim=-1))[..., None].expand(V, R, S)[keep]  # sample spacing in metres
     opacity = 1.0 - torch.exp(-sigma * delta)
-    alpha_full = torch.zeros(V, R, S).masked_scatter(keep, opacity)
-    trans = torch.cumprod(torch.cat([torch.ones(V, R, 1), 1.0 - alpha_full[..., :-1] + 1e-10], -1), -1)
+    alpha_full = torch.zeros(V, R, S, device=dev).masked_scatter(keep, opacity)
+    trans = torch.cumprod(torch.cat([torch.ones(V, R, 1, device=dev), 1.0 - alpha_full[..., :-1] + 1e-10], -1), -1)
     weights = trans * alpha_full
     # how much of each evaluated sample is hidden behind what lies in front of it (no gradient through the
     # front): matter there never shows in this view, so the occlusion loss may empty it without any cost
@@ -119,7 +120,7 @@ def render_rays(
     out = {"alpha": weights.sum(-1), "opacity": opacity, "occluded": occluded, "offset": off, "x_sk": xk,
            "view": view_of}
     if with_colour:
-        rgb_full = torch.zeros(V, R, S, 3).masked_scatter(keep[..., None].expand(V, R, S, 3), rgb)
+        rgb_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), rgb)
         out["rgb"] = (weights[..., None] * rgb_full).sum(-2)
     return out
 
@@ -131,7 +132,7 @@ def save_checkpoint(path: Path, model: NeRF4D, grid: Grid, occupancy: torch.Tens
         "state": model.state_dict(),
         "n_times": model.n_times,
         "box": [(model.centre - model.radius).tolist(), (model.centre + model.radius).tolist()],
-        "hull": {"lo": grid.lo.tolist(), "voxel": grid.voxel, "shape": list(grid.shape), "occupancy": occupancy},
+        "hull": {"lo": grid.lo.tolist(), "voxel": grid.voxel, "shape": list(grid.shape), "occupancy": occupancy.cpu()},
         "meta": meta,
     }
     torch.save(doc, path)

@@ -39,9 +39,6 @@ def run(cfg: SmagaConfig) -> None:
         raise SmagaError(f"{subject.root / 'splits.json'}: no `train` split with frames")
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
-    device = torch.device(cfg.device)
-    if device.type != "cpu":
-        print(f"nerf4d: device {device} requested; the ray sampler runs on CPU tensors, so training stays on CPU")
     start = time.perf_counter()
     warp = SkeletonWarp(subject.poses(), split.frames, c.skin_k, c.skin_sigma)
     views = load_views(subject, warp, split.cameras)
@@ -50,7 +47,11 @@ def run(cfg: SmagaConfig) -> None:
     t_hull = time.perf_counter() - start
     box_lo = grid.lo
     box_hi = grid.lo + np.asarray(grid.shape) * grid.voxel
-    model = NeRF4D(field_spec(cfg), box_lo, box_hi, warp.n_views)
+    # the hull and depth ranges are one-off CPU work; training and evaluation run on cfg.device
+    device = torch.device(cfg.device)
+    model = NeRF4D(field_spec(cfg), box_lo, box_hi, warp.n_views).to(device)
+    warp, views = warp.to(device), views.to(device)
+    occ, near, far = occ.to(device), near.to(device), far.to(device)
     out_dir = cfg.paths.models("nerf4d", subject.name)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     with atomic_dir(out_dir) as tmp:

@@ -34,6 +34,11 @@ class Views:
     def __len__(self) -> int:
         return len(self.cams)
 
+    def to(self, device: torch.device) -> "Views":
+        """A copy with every tensor on `device` (the cameras stay numpy)."""
+        return Views(self.cams, self.times.to(device), self.rgb.to(device), self.mask.to(device),
+                     self.origins.to(device), self.dirs.to(device))
+
 
 def pixel_dirs(cam: Camera) -> tuple[torch.Tensor, torch.Tensor]:
     """Camera centre [3] and world ray directions [H*W, 3] with unit camera depth, pixel centres at +0.5."""
@@ -96,8 +101,8 @@ def view_ranges(warp: SkeletonWarp, views: Views, grid: Grid, occ: torch.Tensor)
 
 def ray_pools(views: Views, near: torch.Tensor, far: torch.Tensor) -> tuple[list[torch.Tensor], list[torch.Tensor]]:
     """Per view: foreground pixels and background pixels that the hull covers (the only rays that matter)."""
-    valid = near < far
-    m = views.mask.flatten(1)
+    valid = (near < far).cpu()
+    m = views.mask.flatten(1).cpu()
     fg = [torch.nonzero(valid[v] & (m[v] >= 0.5)).flatten() for v in range(len(views))]
     bg = [torch.nonzero(valid[v] & (m[v] < 0.5)).flatten() for v in range(len(views))]
     return fg, bg
@@ -119,6 +124,7 @@ def sample_rays(fg, bg, cfg: NeRF4DConfig, gen: torch.Generator) -> tuple[torch.
 
 def gather_rays(views: Views, vids: torch.Tensor, pix: torch.Tensor, near: torch.Tensor, far: torch.Tensor):
     """origins, dirs [Vb, R, 3], near, far [Vb, R], targets rgb [Vb, R, 3] and mask [Vb, R]."""
+    vids, pix = vids.to(views.rgb.device), pix.to(views.rgb.device)
     Vb, R = pix.shape
     o = views.origins[vids][:, None].expand(Vb, R, 3)
     d = torch.gather(views.dirs[vids], 1, pix[..., None].expand(Vb, R, 3))
@@ -162,14 +168,15 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
             g["lr"] = cfg.lr * (cfg.lr_final_ratio + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
         vids, pix = sample_rays(fg, bg, cfg, gen)
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
-        out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[vids], cfg.samples, generator=gen)
+        out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[vids.to(views.times.device)], cfg.samples,
+                          generator=gen)
         terms = losses(model, out, rgb, mask, cfg)
         opt.zero_grad(set_to_none=True)
         terms["total"].backward()
         opt.step()
         if it % cfg.log_every == 0 or it == cfg.iterations - 1:
-            last = {k: float(v) for k, v in terms.items()}
-            last["psnr"] = -10 * math.log10(max(float((out["rgb"] - rgb).pow(2).mean()), 1e-10))
+            last = {k: float(v.detach()) for k, v in terms.items()}
+            last["psnr"] = -10 * math.log10(max(float((out["rgb"] - rgb).detach().pow(2).mean()), 1e-10))
             bar.set_postfix(loss=f"{last['total']:.4f}", psnr=f"{last['psnr']:.1f}")
             if live is not None:
                 for k, v in last.items():
@@ -185,13 +192,13 @@ def silhouette_iou(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, 
     ious = []
     for v in range(0, len(views), max(stride, 1)):
         pix = torch.nonzero(near[v] < far[v]).flatten()
-        alpha = torch.zeros(near.shape[1])
+        alpha = torch.zeros(near.shape[1], device=near.device)
         for s in range(0, len(pix), chunk):
             p = pix[s : s + chunk][None]
             o, d, n, f, _, _ = gather_rays(views, torch.tensor([v]), p, near, far)
             out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[v : v + 1], samples, with_colour=False)
             alpha[p[0]] = out["alpha"][0]
-        a, m = alpha > 0.5, views.mask[v].flatten() >= 0.5
+        a, m = alpha.cpu() > 0.5, views.mask[v].flatten().cpu() >= 0.5
         union = int((a | m).sum())
         ious.append(float((a & m).sum()) / union if union else 1.0)
     return ious

@@ -50,6 +50,12 @@ class SkeletonWarp:
         self.M = M.float()
         self.M_inv = torch.linalg.inv(M).float()
 
+    def to(self, device: torch.device) -> "SkeletonWarp":
+        """Move the per-frame maps and joints to `device` (in place; returns self)."""
+        self.joints, self.joints_c = self.joints.to(device), self.joints_c.to(device)
+        self.M, self.M_inv = self.M.to(device), self.M_inv.to(device)
+        return self
+
     @property
     def n_views(self) -> int:
         return len(self.frames)

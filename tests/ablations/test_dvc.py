@@ -1,0 +1,81 @@
+"""DVC caching of the rows in a temporary git repo: a second repro does nothing, editing one row reruns only it.
+
+The repo gets the ablation stages (dvc.ablations.yaml, the blocks merged into dvc.yaml) and two real tiny rows
+on the ball subject; the inputs (prepared subject, canonical Gaussians) are files in place, not DVC stages.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+from tests.ablations.conftest import TINY, populate
+from tests.conftest import REPO
+
+ROWS = ("A4", "C0")
+
+
+def _sh(args: list[str], cwd: Path, env: dict[str, str]) -> str:
+    proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, f"{' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    return proc.stdout + proc.stderr
+
+
+def _ran(output: str) -> set[str]:
+    return set(re.findall(r"Running stage '([^']+)'", output))
+
+
+def stage_blocks() -> dict:
+    """The ablation stages: from dvc.yaml once the lead has merged them (they must match the fragment)."""
+    fragment = yaml.safe_load((REPO / "dvc.ablations.yaml").read_text())["stages"]
+    merged = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
+    if "ablate" in merged:
+        assert {k: merged[k] for k in fragment} == fragment, "dvc.yaml's ablation stages differ from dvc.ablations.yaml"
+    return fragment
+
+
+@pytest.fixture()
+def repo(tmp_path, ball_subject) -> tuple[Path, dict[str, str]]:
+    dest = tmp_path / "repo"
+    files = subprocess.run(["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=REPO,
+                           capture_output=True, text=True).stdout.split()
+    for rel in files:
+        if rel.startswith(("src/", "conf/", ".dvc/")) or rel in ("pyproject.toml", ".dvcignore"):
+            if (REPO / rel).is_file():
+                (dest / rel).parent.mkdir(parents=True, exist_ok=True)
+                shutil.copy2(REPO / rel, dest / rel)
+    (dest / ".gitignore").write_text("/data/\n/reports/\n*.tmp-*\n__pycache__/\n")
+    (dest / "dvc.yaml").write_text(yaml.safe_dump({"stages": {"ablate": stage_blocks()["ablate"]}}, sort_keys=False))
+    env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}", DVC_NO_ANALYTICS="1")
+    params = yaml.safe_load(_sh([sys.executable, "-m", "smaga.cli", "params", *TINY], dest, env))
+    params["ablations"]["rows"] = {k: params["ablations"]["rows"][k] for k in ROWS}
+    (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    populate(dest, ball_subject)
+    git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
+    _sh(["git", "init", "-q"], dest, env)
+    _sh([*git, "add", "-A"], dest, env)
+    _sh([*git, "commit", "-qm", "ablations"], dest, env)
+    return dest, env
+
+
+def test_rows_are_cached_and_rerun_alone(repo):
+    dest, env = repo
+    dvc = [sys.executable, "-m", "dvc"]
+    first = _sh([*dvc, "repro", "--glob", "ablate@*"], dest, env)
+    assert _ran(first) == {f"ablate@{r}" for r in ROWS}, first[-2000:]
+    assert (dest / "data" / "ablations" / "ball" / "C0" / "row.json").is_file()
+    assert _ran(_sh([*dvc, "repro", "--glob", "ablate@*"], dest, env)) == set()
+    params = yaml.safe_load((dest / "params.yaml").read_text())
+    params["ablations"]["rows"]["C0"]["smad"]["bone_sigma"] = 0.12
+    (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
+    again = _sh([*dvc, "repro", "--glob", "ablate@*"], dest, env)
+    assert _ran(again) == {"ablate@C0"}, again[-2000:]
+    row = yaml.safe_load((dest / "data" / "ablations" / "ball" / "C0" / "row.json").read_text())
+    assert row["smad"]["bone_sigma"] == 0.12

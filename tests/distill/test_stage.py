@@ -1,0 +1,64 @@
+"""End to end on the spinning ball: `smaga nerf4d` then `smaga distill` at the tiny profile."""
+
+import json
+
+import numpy as np
+import pytest
+
+from smaga.cli import run_stage
+from smaga.config import compose
+from smaga.errors import SmagaError
+from smaga.io.ply import read_ply
+from tests.nerf4d.ball import RADIUS, ball_centre, make_spinning_ball
+
+
+@pytest.fixture(scope="module")
+def pgi_run(tmp_path_factory):
+    root = tmp_path_factory.mktemp("pgi")
+    subject = make_spinning_ball(root)
+    cfg = compose([f"paths.root={root}", "subject.name=ball", "profile=tiny"])
+    run_stage("nerf4d", cfg)
+    run_stage("distill", cfg)
+    return root, subject, cfg
+
+
+def test_nerf4d_outputs(pgi_run):
+    root, _, _ = pgi_run
+    out = root / "models" / "nerf4d" / "ball"
+    assert (out / "checkpoint.pt").is_file() and (out / "live" / "metrics.json").is_file()
+    metrics = json.loads((out / "metrics.json").read_text())
+    assert metrics["iou_frames"] == 16
+    assert metrics["silhouette_iou_mean"] > 0.8
+
+
+def test_distilled_centres_lie_on_the_ball(pgi_run):
+    root, subject, cfg = pgi_run
+    g = read_ply(root / "data" / "canonical" / "ball" / "gaussians.ply")
+    assert 50 <= len(g.means) <= cfg.distill.n_gaussians
+    r = np.linalg.norm(g.means - ball_centre(subject), axis=1)
+    # pixels are ~5 cm at the ball and the tiny run is short: most centres must sit on a shell at the
+    # radius rather than fill the ball (a solid ball would put half of them deeper than 0.05 m)
+    assert np.median(np.abs(r - RADIUS)) < 0.05
+    assert np.mean(np.abs(r - RADIUS) < 0.1) > 0.75
+    assert np.allclose(np.exp(g.log_scales[:, 0]), np.exp(g.log_scales[:, 2]))  # isotropic
+
+
+def test_template_and_metrics(pgi_run):
+    root, _, cfg = pgi_run
+    out = root / "data" / "canonical" / "ball"
+    t = read_ply(out / "template.ply")
+    assert len(t.means) == 100  # the ball's "body" is a 100-point cloud: its vertices, all of them
+    m = json.loads((out / "pgi_metrics.json").read_text())
+    for key in ("coverage_gaussians", "coverage_template", "precision_gaussians", "precision_template",
+                "silhouette_iou"):
+        assert 0.0 <= m[key] <= 1.0, key
+    assert m["precision_template"] == 1.0  # template points are ground-truth vertices
+    assert m["coverage_gaussians"] > 0.5  # (the ball's ground truth is a sparse point cloud: precision is low)
+
+
+def test_distill_without_nerf4d_names_the_checkpoint(tmp_path):
+    make_spinning_ball(tmp_path, size=24, frames_per_seq=3)
+    cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny"])
+    with pytest.raises(SmagaError, match="checkpoint.pt: 4D NeRF checkpoint not found"):
+        run_stage("distill", cfg)
+    assert not (tmp_path / "data" / "canonical").exists()
