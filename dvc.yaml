@@ -1,35 +1,23 @@
 # The pipeline. Each stage runs `smaga <verb> --params params.yaml` (params.yaml = conf/ composed by
 # `make params`, or by `dvc exp run -S ...`), lists its own code as a dependency and only the params it reads.
-vars:
-  # `smaga extract` input for a user's own subject (docs/extract.md); the stage is frozen until unfrozen
-  - user_subject: {name: my_subject, source: video, input: data/raw/my_video.mp4}
-
 stages:
-  synth:
-    cmd: smaga synth --params params.yaml
+  prepare:
+    # synth (subject.kind=synthetic, the default) or extract (subject.kind=extracted, input under data/raw/)
+    cmd: smaga prepare --params params.yaml
     deps:
+      - src/smaga/prepare.py
       - src/smaga/synth
+      - src/smaga/extract
       - src/smaga/body
       - src/smaga/io
+      - data/raw
     params:
       - seed
       - subject
       - synth
-    outs:
-      - ${paths.root}/data/prepared/${subject.name}
-
-  extract:
-    frozen: true  # never part of the synthetic default; `dvc unfreeze extract` once user_subject is set
-    cmd: >-
-      smaga extract --params params.yaml subject.name=${user_subject.name} subject.kind=extracted
-      extract.source=${user_subject.source} extract.input=${user_subject.input}
-    deps:
-      - src/smaga/extract
-      - ${user_subject.input}
-    params:
       - extract
     outs:
-      - ${paths.root}/data/prepared/${user_subject.name}
+      - ${paths.root}/data/prepared/${subject.name}
 
   nerf4d:
     cmd: smaga nerf4d --params params.yaml

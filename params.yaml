@@ -92,6 +92,8 @@ extract:
 nerf4d:
   skin_k: 4
   skin_sigma: 0.08
+  skin_skirt_inner: 0.08
+  skin_skirt_outer: 0.14
   bbox_margin: 0.45
   hull_resolution: 64
   hull_min_fraction: 0.85
@@ -113,6 +115,7 @@ nerf4d:
   w_rgb: 1.0
   w_alpha: 1.0
   w_sparsity: 0.002
+  w_distortion: 0.01
   w_occlusion: 0.05
   w_tv: 0.0005
   w_time_smooth: 0.001
@@ -125,8 +128,11 @@ nerf4d:
 distill:
   grid_resolution: 128
   time_samples: 32
-  threshold: 40.0
-  shell: 0.03
+  threshold: 5.0
+  shell: 0.0
+  surface_band: 0.03
+  surface_frames: 32
+  surface_samples: 48
   n_gaussians: 20000
   template_gaussians: 20000
   opacity: 0.1
@@ -192,6 +198,9 @@ smad:
   edge_features: true
   latent_code: true
   learn_skinning: true
+  learn_gaussians: true
+  mobility: true
+  mobility_init: 0.1
   integrator: semi_implicit
   max_residual: 0.3
   bone_k: 4
@@ -211,11 +220,16 @@ smad:
     damping_ratio: 0.3
   train:
     iterations: 600
+    warmup: 0.0
     window_start: 1
     window_end: 8
     window_ramp: 0.3
     lr: 0.001
     lr_appearance: 0.005
+    lr_colour: 0.0025
+    lr_opacity: 0.05
+    lr_scale: 0.005
+    lr_rotation: 0.001
     lr_decay: 0.1
     grad_clip: 1.0
     noise_std: 0.02

@@ -56,20 +56,32 @@ def test_dvc_repro_tiny_runs_every_stage_then_is_a_no_op(tiny_repo):
     repo, env = tiny_repo
     stages = set(yaml.safe_load((repo / "dvc.yaml").read_text())["stages"])
     first = _sh([sys.executable, "-m", "dvc", "repro"], repo, env)
-    assert _ran(first) >= {s for s in stages if not s.startswith("extract")}, first[-2000:]
+    expected = {s for s in stages if s != "evaluate"} | {f"evaluate@{m}" for m in ("smad", "lbs")}
+    assert _ran(first) == expected, first[-2000:]
     prepared = repo / "data" / "prepared" / "skirt_long"
+    assert (repo / "reports" / "index.html").is_file()
     assert (prepared / "splits.json").is_file() and (prepared / "gt" / "garment_vertices.npy").is_file()
     second = _sh([sys.executable, "-m", "dvc", "repro"], repo, env)
     assert _ran(second) == set(), second[-2000:]
 
 
-def test_garment_change_reruns_only_its_dependents(tiny_repo):
-    repo, env = tiny_repo
+def _edit_params(repo: Path, edit) -> None:
     params = yaml.safe_load((repo / "params.yaml").read_text())
-    params["subject"]["garment"]["length"] = float(params["subject"]["garment"]["length"]) * 0.9
+    edit(params)
     (repo / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    status = _sh([sys.executable, "-m", "dvc", "status", "--json"], repo, env)
-    changed = set(yaml.safe_load(status) or {})
-    assert "synth" in changed
-    out = _sh([sys.executable, "-m", "dvc", "repro", "synth"], repo, env)
-    assert _ran(out) == {"synth"}
+
+
+def test_an_evaluation_setting_reruns_only_evaluation(tiny_repo):
+    repo, env = tiny_repo
+    _edit_params(repo, lambda p: p["evaluate"]["motion"].update(spike_factor=3.0))
+    out = _sh([sys.executable, "-m", "dvc", "repro"], repo, env)
+    assert _ran(out) == {"evaluate@smad", "evaluate@lbs", "report"}, out[-2000:]
+
+
+def test_a_garment_change_reruns_the_subject(tiny_repo):
+    repo, env = tiny_repo
+    _edit_params(repo, lambda p: p["subject"]["garment"].update(length=float(p["subject"]["garment"]["length"]) * 0.9))
+    status = yaml.safe_load(_sh([sys.executable, "-m", "dvc", "status", "--json"], repo, env)) or {}
+    assert set(status) == {"prepare"}, status  # downstream stages change only once prepare's output does
+    out = _sh([sys.executable, "-m", "dvc", "repro", "prepare"], repo, env)
+    assert _ran(out) == {"prepare"}

@@ -1,8 +1,11 @@
 # Personalised Gaussian initialisation (schema: smaga.distill.config.DistillConfig); profiles scale it.
 grid_resolution: 128
 time_samples: 32
-threshold: 40.0
-shell: 0.03
+threshold: 5.0
+shell: 0.0
+surface_band: 0.03
+surface_frames: 32
+surface_samples: 48
 n_gaussians: 20000
 template_gaussians: 20000
 opacity: 0.1

@@ -1,6 +1,8 @@
 # The deformable 4D NeRF (schema: smaga.nerf4d.config.NeRF4DConfig); profiles scale it. See docs/pgi.md.
 skin_k: 4
 skin_sigma: 0.08
+skin_skirt_inner: 0.08
+skin_skirt_outer: 0.14
 bbox_margin: 0.45
 hull_resolution: 64
 hull_min_fraction: 0.85
@@ -20,6 +22,7 @@ lr_final_ratio: 0.05
 w_rgb: 1.0
 w_alpha: 1.0
 w_sparsity: 0.002
+w_distortion: 0.01
 w_occlusion: 0.05
 w_tv: 0.0005
 w_time_smooth: 0.001

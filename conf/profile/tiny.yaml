@@ -40,4 +40,3 @@ distill:
   time_samples: 4
   n_gaussians: 800
   template_gaussians: 800
-  threshold: 5.0

@@ -8,6 +8,9 @@ adaptive_stiffness: true
 edge_features: true
 latent_code: true
 learn_skinning: true
+learn_gaussians: true
+mobility: true
+mobility_init: 0.1
 integrator: semi_implicit
 max_residual: 0.3
 bone_k: 4
@@ -27,11 +30,16 @@ physics:
   damping_ratio: 0.3
 train:
   iterations: 600
+  warmup: 0.0
   window_start: 1
   window_end: 8
   window_ramp: 0.3
   lr: 0.001
   lr_appearance: 0.005
+  lr_colour: 0.0025
+  lr_opacity: 0.05
+  lr_scale: 0.005
+  lr_rotation: 0.001
   lr_decay: 0.1
   grad_clip: 1.0
   noise_std: 0.02

@@ -18,6 +18,7 @@ from smaga.errors import SmagaError
 
 # verb -> "module:function" taking a SmagaConfig; imported only when the verb runs.
 STAGES: dict[str, str] = {
+    "prepare": "smaga.prepare:run",  # synth or extract, by subject.kind (the first DVC stage)
     "synth": "smaga.synth.stage:run",
     "extract": "smaga.extract.stage:run",
     "evaluate": "smaga.evaluate.stage:run",

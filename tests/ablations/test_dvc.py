@@ -52,7 +52,7 @@ def repo(tmp_path, ball_subject) -> tuple[Path, dict[str, str]]:
                 (dest / rel).parent.mkdir(parents=True, exist_ok=True)
                 shutil.copy2(REPO / rel, dest / rel)
     (dest / ".gitignore").write_text("/data/\n/reports/\n*.tmp-*\n__pycache__/\n")
-    (dest / "dvc.yaml").write_text(yaml.safe_dump({"stages": {"ablate": stage_blocks()["ablate"]}}, sort_keys=False))
+    (dest / "dvc.yaml").write_text(yaml.safe_dump({"stages": stage_blocks()}, sort_keys=False))
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}", DVC_NO_ANALYTICS="1")
     params = yaml.safe_load(_sh([sys.executable, "-m", "smaga.cli", "params", *TINY], dest, env))
     params["ablations"]["rows"] = {k: params["ablations"]["rows"][k] for k in ROWS}
@@ -68,6 +68,9 @@ def repo(tmp_path, ball_subject) -> tuple[Path, dict[str, str]]:
 def test_rows_are_cached_and_rerun_alone(repo):
     dest, env = repo
     dvc = [sys.executable, "-m", "dvc"]
+    # the tables stage sits downstream of every row (its dep is the folder holding the rows' outputs)
+    dag = _sh([*dvc, "dag", "--dot", "ablation-tables"], dest, env)
+    assert all(f"ablate@{r}" in dag for r in ROWS), dag
     first = _sh([*dvc, "repro", "--glob", "ablate@*"], dest, env)
     assert _ran(first) == {f"ablate@{r}" for r in ROWS}, first[-2000:]
     assert (dest / "data" / "ablations" / "ball" / "C0" / "row.json").is_file()

@@ -66,8 +66,7 @@ def test_table_c_scales_the_paper_node_count_by_the_profile():
     full = BASE.ablations.budget.graph["n_nodes"]
     assert nodes == [row_nodes(m, full) for m in (5000, 10_000, 20_000, 40_000, 100_000)] and len(set(nodes)) == 5
     assert all(_changed(n) == {"graph.n_nodes"} for n in ("C1", "C2", "C3", "C5"))
-    tiny = all_rows(compose(["profile=tiny"]))
-    assert tiny["C1"].graph.n_nodes == round(5000 * 150 / 40_000)
+    assert row_config(compose(["profile=tiny"]), "C1").graph.n_nodes == round(5000 * 150 / 40_000)
     assert ROWS["C0"].smad.deformer == "none" and ROWS["MLP"].smad.deformer == "mlp"
 
 
@@ -85,8 +84,8 @@ def test_the_budget_applies_to_every_row_and_only_to_rows():
         assert cfg.smad.train.iterations == budget.smad["train"]["iterations"] != BASE.smad.train.iterations
     assert all(c.graph.n_nodes == budget.graph["n_nodes"] for n, c in ROWS.items() if n[0] != "C" or n == "C0")
     tiny, paper = compose(["profile=tiny"]), compose(["profile=paper"])
-    assert all_rows(tiny)[FULL_ROW].smad.train.iterations == tiny.smad.train.iterations
-    assert all_rows(paper)["C1"].graph.n_nodes == 5000  # the paper profile runs the paper's M
+    assert row_config(tiny, FULL_ROW).smad.train.iterations == tiny.smad.train.iterations
+    assert row_config(paper, "C1").graph.n_nodes == 5000  # the paper profile runs the paper's M
     with pytest.raises(SmagaError, match=r"ablations.budget.*n_node"):
         budgeted(compose(["+ablations.budget.graph.n_node=3"]))
 

@@ -36,8 +36,9 @@ def write_row(cfg, rows: dict, name: str, psnr: float, ood: float) -> None:
     summary.write_text(json.dumps({"nodes": rows[name].graph.n_nodes - 1}))
 
 
-@pytest.fixture()
-def tables(tmp_path):
+@pytest.fixture(scope="module")
+def tables(tmp_path_factory):
+    tmp_path = tmp_path_factory.mktemp("tables")
     cfg = tiny_cfg(tmp_path)
     rows = all_rows(cfg)
     for name, psnr in PSNR.items():

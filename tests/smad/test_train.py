@@ -16,7 +16,7 @@ from smaga.graph.io import graph_path, save_graph
 from smaga.io.subject import PreparedSubject
 from smaga.smad.data import build_model
 from smaga.smad.simulator import SH_C0
-from smaga.smad.stage import render_config, train_clips
+from smaga.smad.stage import train_clips
 from smaga.smad.train import Trainer, fit, window_length
 
 
@@ -70,7 +70,7 @@ def _trainer(cfg):
     clips = train_clips(subject, "cpu")
     sim = build_model(cfg.smad, load_graph(graph_path(cfg.paths, "ball")), subject, [c.clip for c in clips], cfg.seed,
                       "cpu")
-    return Trainer(cfg.smad, sim, clips, cfg.seed, render_config(cfg), "test")
+    return Trainer(cfg.smad, sim, clips, cfg.seed, cfg.render, "test")
 
 
 def test_resume_equals_uninterrupted_run(ball_root):

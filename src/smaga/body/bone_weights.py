@@ -85,6 +85,62 @@ def sparse_weights(d: torch.Tensor, k: int, sigma: float) -> tuple[torch.Tensor,
     return idx, torch.softmax(-(near * near) / (2.0 * sigma * sigma), dim=1)
 
 
+def leg_bones(parents: np.ndarray | torch.Tensor, rest_joints: np.ndarray | torch.Tensor) -> torch.Tensor:
+    """[J] bool: the bones of the legs, the subtrees of the root's children that hang below the root.
+
+    Found from the topology and the rest pose alone (no joint names), so any skeleton with a pelvis root works
+    (a child subtree whose mean height is below the root's: the hips of a CMU or an SMPL skeleton, never the
+    spine). A skeleton whose root has no such child has no legs (all False).
+    """
+    parents = np.asarray(parents)
+    rest = np.asarray(rest_joints, np.float64)
+    J = len(parents)
+    roots = np.flatnonzero(parents < 0)
+    legs = np.zeros(J, bool)
+    if len(roots) != 1:
+        return torch.as_tensor(legs)
+    root = int(roots[0])
+    children = [[] for _ in range(J)]
+    for j, p in enumerate(parents):
+        if p >= 0:
+            children[p].append(j)
+    for c in children[root]:
+        sub, stack = [], [c]
+        while stack:
+            j = stack.pop()
+            sub.append(j)
+            stack.extend(children[j])
+        if rest[sub, 2].mean() < rest[root, 2]:
+            legs[sub] = True
+    return torch.as_tensor(legs)
+
+
+def skirt_weights(
+    d: torch.Tensor, k: int, sigma: float, legs: torch.Tensor, root: int, inner: float, outer: float
+) -> tuple[torch.Tensor, torch.Tensor]:
+    """`sparse_weights` with the legs' share handed to the root for points away from the legs' bones.
+
+    A skirt or a dress hangs from the waist: a point of it between or around the thighs moves with the pelvis
+    far more than with the nearer thigh, which only pushes it. The weight a point puts on leg bones moves to
+    the root by smoothstep((d_leg - inner) / (outer - inner)), d_leg its distance to the nearest leg bone:
+    points on the leg's skin (d_leg <= inner, about a thigh's radius) keep plain bone weights, points beyond
+    `outer` follow the root. Distances to bones are preserved by each bone's rigid motion, so the posed and
+    the canonical point still get the same weights (up to the blend). Returns bones [N, k + 1] (the last is
+    `root`) and weights [N, k + 1] (rows sum to one). outer <= inner or no legs: plain weights, plus a zero.
+    """
+    idx, w = sparse_weights(d, k, sigma)
+    root_col = torch.full_like(idx[:, :1], root)
+    legs = legs.to(d.device)
+    if outer <= inner or not bool(legs.any()):
+        return torch.cat([idx, root_col], 1), torch.cat([w, torch.zeros_like(w[:, :1])], 1)
+    d_leg = d[:, legs].min(1).values
+    u = ((d_leg - inner) / (outer - inner)).clamp(0.0, 1.0)
+    f = u * u * (3 - 2 * u)  # smoothstep: C1 at both ends
+    on_leg = legs[idx].to(w.dtype) * f[:, None]
+    moved = (w * on_leg).sum(1, keepdim=True)
+    return torch.cat([idx, root_col], 1), torch.cat([w * (1 - on_leg), moved], 1)
+
+
 def weights_from_distances(d: torch.Tensor, k: int, sigma: float) -> torch.Tensor:
     """Dense form of `sparse_weights`: [N, J] distances -> [N, J] weights (rows sum to 1, k non-zero)."""
     idx, w = sparse_weights(d, k, sigma)

@@ -11,8 +11,13 @@ class DistillConfig:
 
     grid_resolution: int = 128  # voxels along the longest side of the NeRF's canonical box
     time_samples: int = 32  # training frames averaged (evenly spaced; 0 = all of them)
-    threshold: float = 40.0  # time-averaged density (1/m) a voxel must exceed; 40/m is 50% opacity over 1.7 cm
-    shell: float = 0.03  # keep voxels at most this deep (metres) inside the thresholded solid; <= 0 keeps all
+    threshold: float = 5.0  # time-averaged density (1/m) a voxel must exceed (5/m: 8% opacity over 1.7 cm)
+    shell: float = 0.0  # keep voxels at most this deep (metres) inside the thresholded solid; <= 0 keeps all
+    # surface band: keep voxels within this distance (metres) of the canonicalised termination points of the
+    # training rays (smaga.distill.depth); <= 0 disables
+    surface_band: float = 0.03
+    surface_frames: int = 32  # training views whose rays give termination points (evenly spaced; 0 = all)
+    surface_samples: int = 48  # mid-point samples per ray for the termination points
     n_gaussians: int = 20000  # at most this many canonical Gaussians (voxel-grid clustering)
     template_gaussians: int = 20000  # Gaussians sampled on the body surface for template.ply
     opacity: float = 0.1  # initial opacity of every Gaussian (3DGS's usual start)

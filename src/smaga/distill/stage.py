@@ -14,9 +14,11 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from scipy.spatial import cKDTree
 
 from smaga.config import SmagaConfig
 from smaga.distill.config import DistillConfig
+from smaga.distill.depth import termination_points
 from smaga.distill.grid import (
     cluster_means,
     frame_samples,
@@ -40,8 +42,12 @@ _SH_C0 = 0.28209479177387814  # degree-0 real spherical harmonic: rgb = 0.5 + C0
 
 
 def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig,
-                      device: str = "cpu") -> dict[str, np.ndarray]:
-    """Canonical Gaussians of a trained model: means [K, 3], rgb [K, 3], scale [K] (isotropic, metres)."""
+                      device: str = "cpu", surface: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Canonical Gaussians of a trained model: means [K, 3], rgb [K, 3], scale [K] (isotropic, metres).
+
+    surface: canonical termination points [P, 3] of the training rays; with c.surface_band > 0, thresholded
+    voxels farther than the band from all of them are dropped.
+    """
     hi = hull.lo + np.asarray(hull.shape) * hull.voxel
     grid = Grid.around(hull.lo, hi, c.grid_resolution)
     x = grid.centres()
@@ -51,10 +57,17 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     model = model.to(device)
     density[inside] = time_averaged_density(model, x[inside].to(device), times).cpu()
     keep = threshold_shell(density.reshape(grid.shape).numpy(), c.threshold, c.shell / grid.voxel).reshape(-1)
+    if surface is not None and c.surface_band > 0 and keep.any():
+        near_surface = np.zeros_like(keep)
+        if len(surface):
+            dist, _ = cKDTree(surface).query(x[keep].numpy(), k=1, distance_upper_bound=c.surface_band * 1.0001)
+            near_surface[np.flatnonzero(keep)] = dist <= c.surface_band
+        keep &= near_surface
     if not keep.any():
         raise SmagaError(
-            f"distill: no voxel has time-averaged density above {c.threshold}/m (max {float(density.max()):.1f}/m); "
-            "lower distill.threshold or train the 4D NeRF longer"
+            f"distill: no voxel has time-averaged density above {c.threshold}/m (max {float(density.max()):.1f}/m)"
+            f" within {c.surface_band} m of a ray's termination point; lower distill.threshold, widen "
+            "distill.surface_band or train the 4D NeRF longer"
         )
     pts, w = x[keep], density[keep]
     with torch.no_grad():  # colour of the canonical frame (view 0): the pose the Gaussians are placed in
@@ -116,7 +129,11 @@ def run(cfg: SmagaConfig) -> None:
     model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     frame = int(meta["frames"][0])  # the canonical frame: the first training frame
-    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device)
+    surface = None
+    if c.surface_band > 0:
+        views = frame_samples(len(meta["frames"]) * len(meta["cameras"]), c.surface_frames)
+        surface = termination_points(model, subject, meta, hull, hull_occ, views, c.surface_samples)
+    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, surface)
     has_gt = subject.has_gt()
     template = template_gaussians(subject, frame, c, cfg.seed) if has_gt else None
     out = cfg.paths.canonical(subject.name)

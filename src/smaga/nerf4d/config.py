@@ -12,6 +12,10 @@ class NeRF4DConfig:
     # skeleton-guided canonicalisation (distance-to-bone weights, smaga.body.bone_weights)
     skin_k: int = 4  # nearest bones sharing a point's weight
     skin_sigma: float = 0.08  # falloff length of the bone weights (metres); wide so skirts blend hips and legs
+    # skirt-aware weights (smaga.body.bone_weights.skirt_weights): a point farther than skin_skirt_inner from
+    # every leg bone hands its leg weight to the root, fully beyond skin_skirt_outer; outer <= inner disables
+    skin_skirt_inner: float = 0.08  # metres, about a thigh's radius: the leg's own skin keeps leg weights
+    skin_skirt_outer: float = 0.14
     bbox_margin: float = 0.45  # canonical box = canonical joints' box grown by this (metres), z clamped at 0
     # visual hull carved from the masks in canonical space
     hull_resolution: int = 64  # voxels along the box's longest side
@@ -37,6 +41,7 @@ class NeRF4DConfig:
     w_rgb: float = 1.0
     w_alpha: float = 1.0
     w_sparsity: float = 0.002  # mean sample opacity: no density where nothing asks for it
+    w_distortion: float = 0.01  # mip-NeRF 360 distortion (metres): each ray's weight gathers on one surface
     w_occlusion: float = 0.05  # opacity of samples hidden behind the first surface: interiors empty into shells
     w_tv: float = 0.0005  # total variation of the spatial planes
     w_time_smooth: float = 0.001  # second difference along time of the space-time planes

@@ -106,10 +106,11 @@ class OffsetVolume(nn.Module):
         frac = (ts - t0)[:, None]
         xpix = ((x[:, 0] + 1) * 0.5 * (R - 1)).clamp(0, R - 1)  # pixel units inside one slice
         out = 0.0
+        volume = self.volume * self.free  # once per call: the volume is far larger than a batch's points
         for k, w in ((0, 1 - frac), (1, frac)):
             wx = ((t0 + k) * R + xpix) / (T * R - 1) * 2 - 1  # back to [-1, 1] over the whole strip
             grid = torch.stack([wx, x[:, 1], x[:, 2]], -1)[None, :, None, None]  # [1, n, 1, 1, 3] (W, H, D)
-            v = F.grid_sample(self.volume * self.free, grid, mode="bilinear", padding_mode="border", align_corners=True)
+            v = F.grid_sample(volume, grid, mode="bilinear", padding_mode="border", align_corners=True)
             out = out + w * v[0, :, :, 0, 0].T
         return out
 

@@ -77,6 +77,7 @@ def render_rays(
     samples: int,
     generator: torch.Generator | None = None,
     with_colour: bool = True,
+    with_surface: bool = False,
 ) -> dict[str, torch.Tensor]:
     """Volume render rays of V views, R rays each, black background.
 
@@ -84,9 +85,11 @@ def render_rays(
         origins, dirs: [V, R, 3]; a point at camera depth s is origin + s * dir (dir has camera z = 1).
         near, far: [V, R] depth range (from the hull); views: [V] view indices.
         generator: stratified jitter of the samples when given (training), mid-points otherwise.
+        with_surface: also return `surface` [V, R, 3], the canonical position (x_sk + offset) of each ray's
+            median-weight sample (where half of the ray's alpha has accumulated: its termination point).
 
     Returns:
-        rgb [V, R, 3], alpha [V, R], and over the evaluated (in-hull) samples: opacity [m], occluded [m]
+        rgb [V, R, 3], alpha [V, R], distortion [V, R] (metres), and over the evaluated (in-hull) samples: opacity [m], occluded [m]
         (1 - transmittance in front, detached), offset [m, 3], x_sk [m, 3], view [m].
     """
     V, R, _ = origins.shape
@@ -117,8 +120,20 @@ def render_rays(
     # how much of each evaluated sample is hidden behind what lies in front of it (no gradient through the
     # front): matter there never shows in this view, so the occlusion loss may empty it without any cost
     occluded = (1.0 - trans.detach())[keep]
-    out = {"alpha": weights.sum(-1), "opacity": opacity, "occluded": occluded, "offset": off, "x_sk": xk,
+    # mip-NeRF 360's distortion: sum_ij w_i w_j |m_i - m_j| + 1/3 sum_i w_i^2 d_i over each ray's samples
+    # (metres), in O(S) with prefix sums; it is lowest when the weight sits in one short interval
+    mid = s * dirs.norm(dim=-1)[..., None]  # [V, R, S] sample positions along the ray (metres)
+    wm = weights * mid
+    cw, cwm = torch.cumsum(weights, -1) - weights, torch.cumsum(wm, -1) - wm  # sums over earlier samples
+    width = (step * dirs.norm(dim=-1))[..., None]
+    distortion = 2 * (wm * cw - weights * cwm).sum(-1) + (weights * weights * width).sum(-1) / 3
+    out = {"alpha": weights.sum(-1), "distortion": distortion, "opacity": opacity, "occluded": occluded, "offset": off, "x_sk": xk,
            "view": view_of}
+    if with_surface:
+        cum = torch.cumsum(weights, -1)
+        median = (cum < 0.5 * out["alpha"][..., None]).sum(-1).clamp(max=S - 1)  # [V, R]
+        xc_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), xk + off)
+        out["surface"] = torch.gather(xc_full, 2, median[..., None, None].expand(V, R, 1, 3))[:, :, 0]
     if with_colour:
         rgb_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), rgb)
         out["rgb"] = (weights[..., None] * rgb_full).sum(-2)

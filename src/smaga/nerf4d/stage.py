@@ -40,7 +40,8 @@ def run(cfg: SmagaConfig) -> None:
     torch.manual_seed(cfg.seed)
     np.random.seed(cfg.seed)
     start = time.perf_counter()
-    warp = SkeletonWarp(subject.poses(), split.frames, c.skin_k, c.skin_sigma)
+    warp = SkeletonWarp(subject.poses(), split.frames, c.skin_k, c.skin_sigma,
+                        (c.skin_skirt_inner, c.skin_skirt_outer))
     views = load_views(subject, warp, split.cameras)
     grid, occ = build_hull(warp, views, c)
     near, far = view_ranges(warp, views, grid, occ)
@@ -61,7 +62,8 @@ def run(cfg: SmagaConfig) -> None:
             ious = silhouette_iou(model, warp, views, grid, occ, near, far, c.samples, c.iou_stride)
             live.log_metric("eval/silhouette_iou", float(np.mean(ious)), plot=False)
         meta = {"subject": subject.name, "frames": warp.frames, "cameras": split.cameras,
-                "skin_k": c.skin_k, "skin_sigma": c.skin_sigma, "seed": cfg.seed, "config": asdict(c)}
+                "skin_k": c.skin_k, "skin_sigma": c.skin_sigma,
+                "skin_skirt": [c.skin_skirt_inner, c.skin_skirt_outer], "seed": cfg.seed, "config": asdict(c)}
         save_checkpoint(tmp / CHECKPOINT, model, grid, occ, meta)
         metrics = {
             "silhouette_iou_mean": float(np.mean(ious)),

@@ -139,6 +139,7 @@ def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg:
     terms = {
         "rgb": cfg.w_rgb * (out["rgb"] - rgb).pow(2).mean(),
         "alpha": cfg.w_alpha * (out["alpha"] - mask).pow(2).mean(),
+        "distortion": cfg.w_distortion * out["distortion"].mean(),
         "sparsity": cfg.w_sparsity * out["opacity"].mean() if out["opacity"].numel() else zero,
         "occlusion": cfg.w_occlusion * (out["opacity"] * out["occluded"]).mean() if out["opacity"].numel() else zero,
         "deform": cfg.w_deform * out["offset"].pow(2).sum(-1).mean() if out["offset"].numel() else zero,

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from smaga.body.bone_weights import bone_distances, sparse_weights
+from smaga.body.bone_weights import bone_distances, leg_bones, skirt_weights
 from smaga.body.rotations import axis_angle_to_matrix
 from smaga.body.skeleton import forward_kinematics
 from smaga.io.subject import Poses
@@ -31,11 +31,16 @@ class SkeletonWarp:
         M: [F, J, 4, 4] canonical -> frame maps; M_inv their inverses.
     """
 
-    def __init__(self, poses: Poses, frames: list[int], k: int, sigma: float) -> None:
+    def __init__(self, poses: Poses, frames: list[int], k: int, sigma: float,
+                 skirt: tuple[float, float] = (0.0, 0.0)) -> None:
+        """skirt: (inner, outer) of `smaga.body.bone_weights.skirt_weights`; (0, 0) gives plain bone weights."""
         assert len(frames) > 0, "SkeletonWarp needs at least one frame"
         self.frames = list(frames)
         self.parents = np.asarray(poses.parents)
         self.k, self.sigma = k, sigma
+        self.skirt = (float(skirt[0]), float(skirt[1]))
+        self.legs = leg_bones(self.parents, poses.rest_joints)
+        self.root = int(np.flatnonzero(self.parents < 0)[0])
         idx = torch.as_tensor(self.frames, dtype=torch.long)
         rot = axis_angle_to_matrix(torch.as_tensor(poses.rotations, dtype=torch.float64)[idx])
         joints, G = forward_kinematics(
@@ -60,9 +65,14 @@ class SkeletonWarp:
     def n_views(self) -> int:
         return len(self.frames)
 
+    def weights(self, x: torch.Tensor, joints: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """[N, 3] points and the [J, 3] joints of their frame -> bones [N, k + 1] (long) and weights [N, k + 1]."""
+        d = bone_distances(x, joints, self.parents)
+        return skirt_weights(d, self.k, self.sigma, self.legs, self.root, *self.skirt)
+
     def canonical_weights(self, x_c: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """[N, 3] canonical points -> their k nearest bones [N, k] (long) and weights [N, k]."""
-        return sparse_weights(bone_distances(x_c, self.joints_c, self.parents), self.k, self.sigma)
+        """[N, 3] canonical points -> their bones [N, k + 1] (long) and weights [N, k + 1]."""
+        return self.weights(x_c, self.joints_c)
 
     @torch.no_grad()
     def forward(
@@ -80,7 +90,7 @@ class SkeletonWarp:
         assert views.shape == (x.shape[0],), f"views {tuple(views.shape)} != [{x.shape[0]}]"
         out = torch.empty_like(x)
         for i, v in enumerate(views.tolist()):
-            idx, val = sparse_weights(bone_distances(x[i], self.joints[v], self.parents), self.k, self.sigma)
+            idx, val = self.weights(x[i], self.joints[v])
             out[i] = _blend_apply(self.M_inv[v], idx, val, x[i])
         return out
 

@@ -42,12 +42,17 @@ class PhysicsConfig:
 class TrainConfig:
     """Truncated backpropagation through rollout windows (HOOD / GNS recipe)."""
 
-    iterations: int = 600  # optimiser steps, one rollout window each
+    iterations: int = 600  # optimiser steps in all: warm-up steps (one frame each), then rollout windows
+    warmup: float = 0.0  # fraction of `iterations` spent warming up: appearance + skinning, deformer frozen
     window_start: int = 1  # curriculum: window length at the first iteration
     window_end: int = 8  # ... growing linearly to this length
-    window_ramp: float = 0.3  # fraction of `iterations` over which the window grows
+    window_ramp: float = 0.3  # fraction of the dynamics iterations (after warm-up) over which the window grows
     lr: float = 1e-3  # Adam learning rate of the networks
-    lr_appearance: float = 5e-3  # Adam learning rate of latent codes, skinning logits and physics params
+    lr_appearance: float = 5e-3  # Adam learning rate of latent codes, skinning logits, mobility, physics params
+    lr_colour: float = 2.5e-3  # Adam learning rates of the node Gaussians (smad.learn_gaussians; 3DGS values)
+    lr_opacity: float = 0.05
+    lr_scale: float = 5e-3
+    lr_rotation: float = 1e-3
     lr_decay: float = 0.1  # final / initial learning rate (exponential schedule)
     grad_clip: float = 1.0  # max global gradient norm
     noise_std: float = 0.02  # random-walk noise on the velocity history, in units of the velocity std
@@ -67,6 +72,9 @@ class SmadConfig:
     edge_features: bool = True  # A3: messages see relative displacement, rest length, strain (and k_ij)
     latent_code: bool = True  # A4: decoder U_psi(z_i, h_i) with a learnable code z_i per node
     learn_skinning: bool = True  # optimise the nodes' skinning weights of the driving motion
+    learn_gaussians: bool = True  # optimise the node Gaussians' colour, opacity, scale, rotation (as 3DGS does)
+    mobility: bool = True  # per-node learned gate m_i in (0, 1) on the residual acceleration (and on the prior)
+    mobility_init: float = 0.1  # initial m_i of every node
     integrator: str = "semi_implicit"  # semi_implicit (v then x, symplectic) | explicit (x with old v)
     max_residual: float = 0.3  # metres: soft cap on a node's offset from its driving position (stability)
     bone_k: int = 4  # bones per node in the initial skinning weights (smaga.body.bone_weights)

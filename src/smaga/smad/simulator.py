@@ -115,12 +115,16 @@ class Smad(nn.Module):
                           ("receivers", torch.as_tensor(graph.receivers)),
                           ("adjacency", torch.as_tensor(graph.adjacency, **f32)),
                           ("rest_lengths", torch.as_tensor(graph.rest_lengths, **f32)),
-                          ("base_dc", torch.as_tensor(n.colours_dc, **f32)),
-                          ("base_opacity", torch.as_tensor(n.opacity_logit, **f32)),
-                          ("base_log_scales", torch.as_tensor(n.log_scales, **f32)),
-                          ("base_quats", torch.as_tensor(n.quats, **f32)),
                           ("centre", x_rest.mean(0))):
             self.register_buffer(name, arr.clone())
+        # the node Gaussians of the graph: learned per node (3DGS) or fixed, U_psi's deltas act on top
+        for name, arr in (("base_dc", n.colours_dc), ("base_opacity", n.opacity_logit),
+                          ("base_log_scales", n.log_scales), ("base_quats", n.quats)):
+            t = torch.as_tensor(arr, **f32).clone()
+            if cfg.learn_gaussians:
+                setattr(self, name, nn.Parameter(t))
+            else:
+                self.register_buffer(name, t)
         logits = torch.log(init_weights.clamp_min(1e-4))
         self.skin_logits = nn.Parameter(logits) if cfg.learn_skinning else None
         if self.skin_logits is None:
@@ -137,6 +141,9 @@ class Smad(nn.Module):
         self.appearance = mlp(m.latent + code, m.latent, N_APPEARANCE, m.mlp_layers, layer_norm=False)
         zero_last_linear(self.appearance)
         self._init_physics(cfg, M, len(graph.senders))
+        p0 = min(max(cfg.mobility_init, 1e-4), 1 - 1e-4)
+        self.mobility_logit = (nn.Parameter(torch.full((M,), math.log(p0 / (1 - p0))))
+                               if cfg.mobility and cfg.deformer != "none" else None)
 
     def _init_physics(self, cfg: SmadConfig, M: int, E: int) -> None:
         """log-stiffness and log-damping of the A1 prior: global scalars, or per node / per edge with A2."""
@@ -157,9 +164,20 @@ class Smad(nn.Module):
         return list(self.core.parameters()) + list(self.pose_embed.parameters()) + list(self.appearance.parameters())
 
     def per_node_parameters(self) -> list[nn.Parameter]:
-        """Codes, skinning logits and physics parameters (their own learning rate)."""
-        return [p for p in (self.codes, self.skin_logits, self.log_k_pin, self.log_gamma, self.log_k_edge)
-                if p is not None]
+        """Codes, skinning logits, mobility and physics parameters (their own learning rate)."""
+        return [p for p in (self.codes, self.skin_logits, self.mobility_logit, self.log_k_pin, self.log_gamma,
+                            self.log_k_edge) if p is not None]
+
+    def gaussian_parameters(self) -> dict[str, list[nn.Parameter]]:
+        """The node Gaussians' colour, opacity, scale and rotation by learning-rate group (empty when fixed)."""
+        if not self.cfg.learn_gaussians:
+            return {}
+        return {"colour": [self.base_dc], "opacity": [self.base_opacity], "scale": [self.base_log_scales],
+                "rotation": [self.base_quats]}
+
+    def mobility(self) -> Tensor | None:
+        """[M, 1] gate m_i in (0, 1) on the residual acceleration, or None (smad.mobility=false)."""
+        return None if self.mobility_logit is None else torch.sigmoid(self.mobility_logit)[:, None]
 
     def skinning_weights(self) -> Tensor:
         """[M, J] rows summing to 1."""
@@ -187,6 +205,9 @@ class Smad(nn.Module):
         edges = self._edge_features(y, state.r) if self.edge_in else None
         out, h = self.core(nodes, edges, self.senders, self.receivers, self.adjacency)
         accel = out * s.acc_std  # inverse of the output normalisation, next to the decoder call
+        gate = self.mobility()
+        if gate is not None:  # rigidly carried parts learn m_i -> 0 and stay on the driving motion
+            accel = gate * accel
         if self.cfg.deformer == "none":
             accel = torch.zeros_like(accel)
         return Evaluation(accel=accel, h=h, y=y, a_drv=a_drv)
@@ -231,14 +252,23 @@ class Smad(nn.Module):
         f = self.adjacency[:, None] * k_e * (length - self.rest_lengths[:, None]) * d / length
         springs = torch.zeros_like(ev.y).index_add_(0, self.receivers, f)
         k_pin, gamma = self.log_k_pin.exp()[:, None], self.log_gamma.exp()[:, None]
-        return -ev.a_drv - k_pin * state.r - gamma * state.u + springs
+        a = -ev.a_drv - k_pin * state.r - gamma * state.u + springs
+        gate = self.mobility()
+        # a node of mobility m_i is a fraction m_i free mass: the prior of a fully free node, gated like the network
+        return a if gate is None else gate * a
 
-    def gaussians(self, drv: Driving, state: State, h: Tensor) -> NodeGaussians:
-        """Decode the rendered Gaussians of the state's frame from node latents h [M, latent] (U_psi)."""
+    def gaussians(self, drv: Driving, state: State, h: Tensor | None) -> NodeGaussians:
+        """Decode the rendered Gaussians of the state's frame from node latents h [M, latent] (U_psi).
+
+        h = None renders the node Gaussians without U_psi's deltas (the warm-up phase, no network evaluation).
+        """
         W, t = self.skinning_weights(), state.frame
         x_drv = node_positions(self.x_rest, W, drv, torch.tensor([t]))[0]
-        inp = torch.cat([self.codes, h], -1) if self.codes is not None else h
-        delta = self.appearance(inp)
+        if h is None:
+            delta = self.x_rest.new_zeros(self.n_nodes, N_APPEARANCE)
+        else:
+            inp = torch.cat([self.codes, h], -1) if self.codes is not None else h
+            delta = self.appearance(inp)
         local_q = torch.nn.functional.normalize(self.base_quats + delta[:, 7:11], dim=-1)
         return NodeGaussians(
             means=x_drv + from_root(state.r, drv, t),

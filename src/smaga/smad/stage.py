@@ -12,8 +12,6 @@ import json
 import resource
 import time
 from pathlib import Path
-from typing import Any
-
 import numpy as np
 import torch
 from omegaconf import OmegaConf
@@ -29,14 +27,6 @@ from smaga.smad.splits import render_splits
 from smaga.smad.train import TrainClip, Trainer, fit
 
 
-def render_config(cfg: SmagaConfig) -> Any:
-    """The project's renderer settings (the `render` group, when the root config has one)."""
-    from smaga.render import RenderConfig
-
-    rc = getattr(cfg, "render", None)
-    return rc if rc is not None else RenderConfig()
-
-
 def _digest(*paths: Path) -> str:
     h = hashlib.sha256()
     for p in paths:
@@ -45,9 +35,11 @@ def _digest(*paths: Path) -> str:
 
 
 def fingerprint(cfg: SmagaConfig, inputs: list[Path]) -> str:
-    """Identity of a training run: the SMAD settings, the seed and the input files (checkpoints must match)."""
+    """Identity of a training run: the SMAD and renderer settings, the seed and the input files (checkpoints must
+    match; the renderer is in the loss, so a checkpoint trained through another one is not resumed)."""
     smad = OmegaConf.to_yaml(OmegaConf.structured(cfg.smad))
-    return hashlib.sha256(f"{smad}|{cfg.seed}|{_digest(*inputs)}".encode()).hexdigest()[:16]
+    render = OmegaConf.to_yaml(OmegaConf.structured(cfg.render))
+    return hashlib.sha256(f"{smad}|{render}|{cfg.seed}|{_digest(*inputs)}".encode()).hexdigest()[:16]
 
 
 def train_clips(subject: PreparedSubject, device: str) -> list[TrainClip]:
@@ -83,17 +75,17 @@ def run(cfg: SmagaConfig) -> None:
     model_dir = cfg.paths.models(cfg.smad.method, name)
     model_dir.mkdir(parents=True, exist_ok=True)
     fp = fingerprint(cfg, [gpath, subject.root / "poses.npz", subject.root / "splits.json"])
-    trainer = Trainer(cfg.smad, sim, clips, cfg.seed, render_config(cfg), fp)
+    trainer = Trainer(cfg.smad, sim, clips, cfg.seed, cfg.render, fp)
     history = fit(trainer, model_dir / "checkpoint.pt", model_dir / "live")
     save_model(model_dir / "model.pt", sim, cfg)
     train_s = time.perf_counter() - start
-    counts = render_splits(sim, subject, cfg.paths.renders(cfg.smad.method, name), render_config(cfg), device)
+    counts = render_splits(sim, subject, cfg.paths.renders(cfg.smad.method, name), cfg.render, device)
     tail = history[-50:]
     summary = {
-        "iterations": trainer.iteration, "nodes": sim.n_nodes, "edges": int(len(graph.senders)),
+        "iterations": trainer.iteration, "warmup_iterations": trainer.warmup, "nodes": sim.n_nodes, "edges": int(len(graph.senders)),
         "train_seconds": round(train_s, 1), "total_seconds": round(time.perf_counter() - start, 1),
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "rendered_frames": counts,
-        "final_losses": {k: float(np.mean([h[k] for h in tail])) for k in (tail[0] if tail else {})},
+        "final_losses": {k: float(np.mean([h[k] for h in tail if k in h])) for k in (tail[-1] if tail else {})},
     }
     write_text(model_dir / "summary.json", json.dumps(summary, indent=1))

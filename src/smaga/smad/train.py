@@ -32,12 +32,25 @@ class TrainClip:
     height: int
 
 
-def window_length(cfg: SmadConfig, it: int) -> int:
-    """Curriculum: linear growth from window_start to window_end over window_ramp * iterations."""
+def warmup_iterations(cfg: SmadConfig) -> int:
+    """Iterations of the warm-up phase (deformer frozen, one frame each) before the rollout windows."""
     t = cfg.train
-    ramp = max(1, round(t.window_ramp * t.iterations))
-    frac = min(1.0, it / ramp)
+    return min(t.iterations, max(0, round(t.warmup * t.iterations)))
+
+
+def window_length(cfg: SmadConfig, it: int) -> int:
+    """Curriculum: linear growth from window_start to window_end over window_ramp of the dynamics iterations."""
+    t = cfg.train
+    w = warmup_iterations(cfg)
+    ramp = max(1, round(t.window_ramp * (t.iterations - w)))
+    frac = min(1.0, max(0, it - w) / ramp)
     return max(1, round(t.window_start + frac * (t.window_end - t.window_start)))
+
+
+def _schedule(decay: float, start: int, end: int):
+    """Exponential decay to `decay` between iterations start and end (constant before and after)."""
+    rate = math.log(decay) / max(1, end - start)
+    return lambda it: math.exp(rate * min(max(it - start, 0), end - start))
 
 
 class Trainer:
@@ -49,12 +62,17 @@ class Trainer:
             raise SmagaError("train-smad: no training clips")
         self.cfg, self.sim, self.clips, self.render_cfg, self.fingerprint = cfg, sim, clips, render_cfg, fingerprint
         t = cfg.train
-        self.optim = torch.optim.Adam([
-            {"params": sim.network_parameters(), "lr": t.lr},
-            {"params": sim.per_node_parameters(), "lr": t.lr_appearance},
-        ])
-        gamma = math.exp(math.log(t.lr_decay) / max(1, t.iterations))
-        self.sched = torch.optim.lr_scheduler.ExponentialLR(self.optim, gamma)
+        self.warmup = warmup_iterations(cfg)
+        gauss = sim.gaussian_parameters()
+        lrs = {"colour": t.lr_colour, "opacity": t.lr_opacity, "scale": t.lr_scale, "rotation": t.lr_rotation}
+        groups = [{"params": sim.network_parameters(), "lr": t.lr},
+                  {"params": sim.per_node_parameters(), "lr": t.lr_appearance}]
+        groups += [{"params": gauss[k], "lr": lrs[k]} for k in lrs if k in gauss]
+        self.optim = torch.optim.Adam(groups)
+        # the networks train in the dynamics phase only, so their schedule spans it; everything else spans all
+        net = _schedule(t.lr_decay, self.warmup, t.iterations)
+        rest = _schedule(t.lr_decay, 0, t.iterations)
+        self.sched = torch.optim.lr_scheduler.LambdaLR(self.optim, [net] + [rest] * (len(groups) - 1))
         self.gen = torch.Generator().manual_seed(seed + 1)
         self.cursors: list[State] = [sim.initial_state(0) for _ in clips]
         self.iteration = 0
@@ -64,9 +82,19 @@ class Trainer:
         shape = (self.sim.n_nodes, self.cfg.tau_v, 3)
         return random_walk_noise(shape, std, self.gen).to(self.sim.x_rest.device)
 
-    def step(self) -> dict[str, float]:
-        """One window of one clip: roll out, render, backpropagate, clip, step. Returns the loss terms."""
-        k = self.iteration % len(self.clips)
+    def _warmup_losses(self) -> tuple[dict[str, Tensor], float]:
+        """One random training frame with the deformer frozen (r = 0, no U_psi deltas): appearance + skinning."""
+        k = int(torch.randint(len(self.clips), (1,), generator=self.gen))
+        tc = self.clips[k]
+        t = int(torch.randint(tc.clip.drv.n_frames, (1,), generator=self.gen))
+        g = self.sim.gaussians(tc.clip.drv, self.sim.initial_state(t), None)
+        images = render_frames([g], tc.viewmats, tc.Ks, tc.width, tc.height, self.render_cfg)
+        rgb = rgb_l1(images, tc.targets[[t]].to(images.device))
+        return {"rgb": rgb, "total": rgb}, 1.0
+
+    def _window_losses(self) -> tuple[dict[str, Tensor], float]:
+        """One window of the next clip (round-robin), continuing its detached rollout state."""
+        k = (self.iteration - self.warmup) % len(self.clips)
         tc, state = self.clips[k], self.cursors[k]
         T = tc.clip.drv.n_frames
         if state.frame >= T - 1:  # the clip is used up: start again from its rest state
@@ -75,13 +103,19 @@ class Trainer:
         ro = rollout(self.sim, tc.clip.drv, state, n, include_start=False, noise=self._noise)
         images = render_frames(ro.gaussians, tc.viewmats, tc.Ks, tc.width, tc.height, self.render_cfg)
         rgb = rgb_l1(images, tc.targets[ro.frames].to(images.device))
-        losses = total_loss(self.cfg, rgb, regularisers(self.sim, ro))
+        self.cursors[k] = ro.state.detach()
+        return total_loss(self.cfg, rgb, regularisers(self.sim, ro)), float(n)
+
+    def step(self) -> dict[str, float]:
+        """One iteration: a warm-up frame, or a rollout window (render, backpropagate, clip, step). Returns the
+        loss terms."""
+        warm = self.iteration < self.warmup
+        losses, n = self._warmup_losses() if warm else self._window_losses()
         self.optim.zero_grad(set_to_none=True)
         losses["total"].backward()
         gnorm = torch.nn.utils.clip_grad_norm_(self.sim.parameters(), self.cfg.train.grad_clip)
         self.optim.step()
         self.sched.step()
-        self.cursors[k] = ro.state.detach()
         self.iteration += 1
         out = {name: float(v.detach()) for name, v in losses.items()}
         out.update(grad_norm=float(gnorm), window=float(n))
