@@ -25,7 +25,7 @@ run: setup ## the full pipeline on the embedded default subject (dvc repro)
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro
 
 ablations: setup ## the paper's ablation tables: one cached DVC stage per row, then reports/ablations/
-	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro --glob 'ablate@*' ablation-tables
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro pipelines/ablations/dvc.yaml
 
 test: setup ## the test suite (slow tests excluded)
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/pytest -q -m "not slow" $(PYTEST_ARGS)

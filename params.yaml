@@ -115,7 +115,7 @@ nerf4d:
   w_rgb: 1.0
   w_alpha: 1.0
   w_sparsity: 0.002
-  w_distortion: 0.01
+  w_distortion: 0.0
   w_occlusion: 0.05
   w_tv: 0.0005
   w_time_smooth: 0.001
@@ -185,7 +185,7 @@ lbs:
     checkpoint_every: 500
     log_every: 20
 graph:
-  n_nodes: 2000
+  n_nodes: 8000
   k: 6
   symmetric: true
   rho_a_scale: 1.0
@@ -219,8 +219,8 @@ smad:
     frequency_hz: 2.0
     damping_ratio: 0.3
   train:
-    iterations: 600
-    warmup: 0.0
+    iterations: 3100
+    warmup: 0.98
     window_start: 1
     window_end: 8
     window_ramp: 0.3

@@ -29,8 +29,8 @@ physics:
   frequency_hz: 2.0
   damping_ratio: 0.3
 train:
-  iterations: 600
-  warmup: 0.0
+  iterations: 3100
+  warmup: 0.98
   window_start: 1
   window_end: 8
   window_ramp: 0.3

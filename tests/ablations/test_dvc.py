@@ -1,6 +1,6 @@
 """DVC caching of the rows in a temporary git repo: a second repro does nothing, editing one row reruns only it.
 
-The repo gets the ablation stages (dvc.ablations.yaml, the blocks merged into dvc.yaml) and two real tiny rows
+The repo gets the ablation stages (pipelines/ablations/dvc.yaml, re-rooted) and two real tiny rows
 on the ball subject; the inputs (prepared subject, canonical Gaussians) are files in place, not DVC stages.
 """
 
@@ -33,12 +33,11 @@ def _ran(output: str) -> set[str]:
 
 
 def stage_blocks() -> dict:
-    """The ablation stages: from dvc.yaml once the lead has merged them (they must match the fragment)."""
-    fragment = yaml.safe_load((REPO / "dvc.ablations.yaml").read_text())["stages"]
-    merged = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
-    if "ablate" in merged:
-        assert {k: merged[k] for k in fragment} == fragment, "dvc.yaml's ablation stages differ from dvc.ablations.yaml"
-    return fragment
+    """The ablation stages of pipelines/ablations/dvc.yaml, re-rooted (no wdir) for a repo of their own."""
+    stages = yaml.safe_load((REPO / "pipelines" / "ablations" / "dvc.yaml").read_text())["stages"]
+    stages["ablate"]["do"].pop("wdir")
+    stages["ablation-tables"].pop("wdir")
+    return stages
 
 
 @pytest.fixture()
@@ -65,6 +64,7 @@ def repo(tmp_path, ball_subject) -> tuple[Path, dict[str, str]]:
     return dest, env
 
 
+@pytest.mark.slow  # three real rows through `dvc repro` subprocesses: minutes on a loaded 2-core machine
 def test_rows_are_cached_and_rerun_alone(repo):
     dest, env = repo
     dvc = [sys.executable, "-m", "dvc"]

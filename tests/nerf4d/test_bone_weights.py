@@ -2,7 +2,14 @@ import numpy as np
 import pytest
 import torch
 
-from smaga.body.bone_weights import bone_distances, bone_segments, bone_weights, sparse_weights
+from smaga.body.bone_weights import (
+    bone_distances,
+    bone_segments,
+    bone_weights,
+    leg_bones,
+    skirt_weights,
+    sparse_weights,
+)
 from smaga.errors import SmagaError
 
 # a small tree: root -> spine -> head, root -> left hip -> left knee (leaf), root -> right hip (leaf)
@@ -70,3 +77,39 @@ def test_bad_input_raises():
         bone_distances(torch.zeros(2, 3), JOINTS, np.array([-1, 0, 7, 0, 3, 0]))
     with pytest.raises(SmagaError, match="k=0"):
         bone_weights(torch.zeros(2, 3), JOINTS, PARENTS, k=0)
+
+
+def test_leg_bones_are_the_subtrees_hanging_below_the_root():
+    # joints 3, 4 (left hip, knee) and 5 (right hip) lie below the root; the spine and head above it
+    assert leg_bones(PARENTS, JOINTS).tolist() == [False, False, False, True, True, True]
+
+
+def _skirt(pts, inner=0.08, outer=0.14):
+    d = bone_distances(pts, JOINTS, PARENTS)
+    legs = leg_bones(PARENTS, JOINTS)
+    return d, legs, skirt_weights(d, 3, 0.08, legs, 0, inner, outer)
+
+
+def test_skirt_weights_hand_the_legs_share_to_the_root_away_from_the_legs():
+    pts = torch.as_tensor(np.random.default_rng(2).uniform(-0.5, 0.5, (400, 3)) + [0, 0, 0.8])
+    d, legs, (idx, w) = _skirt(pts)
+    assert idx.shape == (400, 4) and (idx[:, -1] == 0).all()  # the root is the extra column
+    assert (w >= 0).all()
+    torch.testing.assert_close(w.sum(1), torch.ones(400, dtype=w.dtype))
+    d_leg = d[:, legs].min(1).values
+    on_leg_bones = (w * legs[idx]).sum(1)
+    # beyond `outer` nothing is left on the legs; within `inner` the plain weights are untouched
+    assert float(on_leg_bones[d_leg >= 0.14].abs().max()) == 0.0
+    plain_idx, plain_w = sparse_weights(d, 3, 0.08)
+    near = d_leg <= 0.08
+    torch.testing.assert_close(w[near, :3], plain_w[near])
+    assert (idx[near, :3] == plain_idx[near]).all() and float(w[near, 3].abs().max()) == 0.0
+
+
+def test_skirt_weights_disabled_are_plain_weights():
+    pts = torch.tensor([[0.2, 0.1, 0.7], [0.0, 0.0, 1.2]])
+    d, _, (idx, w) = _skirt(pts, inner=0.0, outer=0.0)
+    plain_idx, plain_w = sparse_weights(d, 3, 0.08)
+    assert (idx[:, :3] == plain_idx).all()
+    torch.testing.assert_close(w[:, :3], plain_w)
+    assert float(w[:, 3].abs().max()) == 0.0

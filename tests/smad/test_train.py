@@ -40,7 +40,9 @@ def ball_root(tmp_path, ball_subject):
 
 
 def _cfg(root, *extra):
-    cfg = compose(["profile=tiny", f"paths.root={root}", "subject.name=ball", "smad.train.iterations=6", *extra])
+    # warmup=0: these tests exercise the rollout windows; the warm-up phase has its own tests below
+    cfg = compose(["profile=tiny", f"paths.root={root}", "subject.name=ball", "smad.train.iterations=6",
+                   "smad.train.warmup=0", *extra])
     save_graph(graph_path(cfg.paths, "ball"), build_graph(ball_gaussians(), cfg.graph.n_nodes, cfg.graph.k,
                                                           cfg.graph.symmetric, cfg.graph.rho_a_scale))
     return cfg
@@ -118,3 +120,33 @@ def test_initial_skinning_settings_are_read(ball_root):
     b = _trainer(_cfg(ball_root, "smad.bone_sigma=0.5")).sim.skinning_weights()
     c = _trainer(_cfg(ball_root, "smad.bone_k=1")).sim.skinning_weights()
     assert not torch.allclose(a, b) and ((c > 1e-3).sum(-1) == 1).all()
+
+
+def test_warmup_trains_appearance_with_the_deformer_frozen(ball_root):
+    cfg = _cfg(ball_root, "smad.train.warmup=0.5")
+    tr = _trainer(cfg)
+    assert tr.warmup == 3 and [window_length(cfg.smad, i) for i in (0, 2, 3, 100)] == [1, 1, 1, 3]  # ramp after it
+    net0 = [p.detach().clone() for p in tr.sim.network_parameters()]
+    dc0 = tr.sim.base_dc.detach().clone()
+    hist = fit(tr, ball_root / "w.pt", None, stop_after=3, progress=False)
+    assert all(set(h) == {"rgb", "total", "grad_norm", "window"} for h in hist)  # no rollout terms
+    assert all(torch.equal(a, b) for a, b in zip(net0, tr.sim.network_parameters()))  # networks untouched
+    assert not torch.equal(dc0, tr.sim.base_dc)  # the node Gaussians learned
+    assert all(torch.equal(c.r, torch.zeros_like(c.r)) for c in tr.cursors)  # no rollout state yet
+    hist = fit(tr, ball_root / "w.pt", None, progress=False)
+    assert tr.iteration == 6 and "iso" in hist[-1]  # then the rollout windows
+
+
+def test_gaussian_learning_rates_and_mobility_are_read(ball_root):
+    base = fit(_trainer(_cfg(ball_root, "smad.train.warmup=0.5")), ball_root / "g.pt", None, stop_after=2,
+               progress=False)
+    for override in ("smad.train.lr_colour=0.5", "smad.train.lr_opacity=0.5", "smad.train.lr_scale=0.5",
+                     "smad.train.lr_rotation=0.5"):
+        other = fit(_trainer(_cfg(ball_root, "smad.train.warmup=0.5", override)), ball_root / f"{override}.pt",
+                    None, stop_after=2, progress=False)
+        assert other[-1]["total"] != base[-1]["total"], override
+    fixed = _trainer(_cfg(ball_root, "smad.learn_gaussians=false")).sim
+    assert fixed.gaussian_parameters() == {} and "base_dc" in dict(fixed.named_buffers())
+    gate = _trainer(_cfg(ball_root, "smad.mobility_init=0.3")).sim.mobility()
+    assert gate.shape == (len(gate), 1) and torch.allclose(gate, torch.full_like(gate, 0.3))
+    assert _trainer(_cfg(ball_root, "smad.mobility=false")).sim.mobility() is None

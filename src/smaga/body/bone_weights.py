@@ -128,6 +128,7 @@ def skirt_weights(
     the canonical point still get the same weights (up to the blend). Returns bones [N, k + 1] (the last is
     `root`) and weights [N, k + 1] (rows sum to one). outer <= inner or no legs: plain weights, plus a zero.
     """
+    assert legs.shape == (d.shape[-1],), f"legs {tuple(legs.shape)} != [{d.shape[-1]}] (one flag per bone)"
     idx, w = sparse_weights(d, k, sigma)
     root_col = torch.full_like(idx[:, :1], root)
     legs = legs.to(d.device)

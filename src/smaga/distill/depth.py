@@ -34,6 +34,7 @@ def termination_points(model: NeRF4D, subject: PreparedSubject, meta: dict, hull
         views_used: [K] indices into the checkpoint's (camera, frame) training views.
         samples: mid-point samples per ray between the hull's near and far depth.
     """
+    assert views_used.ndim == 1, f"views_used {tuple(views_used.shape)} != [K]"
     warp = warp_of(subject, meta)
     allv = load_views(subject, warp, list(meta["cameras"]))
     sel = views_used.tolist()

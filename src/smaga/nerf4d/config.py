@@ -41,7 +41,7 @@ class NeRF4DConfig:
     w_rgb: float = 1.0
     w_alpha: float = 1.0
     w_sparsity: float = 0.002  # mean sample opacity: no density where nothing asks for it
-    w_distortion: float = 0.01  # mip-NeRF 360 distortion (metres): each ray's weight gathers on one surface
+    w_distortion: float = 0.0  # mip-NeRF 360 distortion (metres): each ray's weight gathers on one surface
     w_occlusion: float = 0.05  # opacity of samples hidden behind the first surface: interiors empty into shells
     w_tv: float = 0.0005  # total variation of the spatial planes
     w_time_smooth: float = 0.001  # second difference along time of the space-time planes

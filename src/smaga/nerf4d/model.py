@@ -64,6 +64,20 @@ class NeRF4D(nn.Module):
 
 
 
+def distortion(weights: torch.Tensor, mid: torch.Tensor, width: torch.Tensor) -> torch.Tensor:
+    """mip-NeRF 360's distortion loss per ray: sum_ij w_i w_j |m_i - m_j| + 1/3 sum_i w_i^2 width_i.
+
+    weights, mid (sample positions along the ray, sorted), width (sample intervals): [..., S], in metres;
+    returns [...]. O(S) with prefix sums; lowest when a ray's weight sits in one short interval (a surface).
+    """
+    assert mid.shape == weights.shape and width.shape == weights.shape, (
+        f"weights {tuple(weights.shape)}, mid {tuple(mid.shape)}, width {tuple(width.shape)}: expected one shape"
+    )
+    wm = weights * mid
+    before_w, before_wm = torch.cumsum(weights, -1) - weights, torch.cumsum(wm, -1) - wm
+    return 2 * (wm * before_w - weights * before_wm).sum(-1) + (weights * weights * width).sum(-1) / 3
+
+
 def render_rays(
     model: NeRF4D,
     warp: SkeletonWarp,
@@ -120,14 +134,9 @@ def render_rays(
     # how much of each evaluated sample is hidden behind what lies in front of it (no gradient through the
     # front): matter there never shows in this view, so the occlusion loss may empty it without any cost
     occluded = (1.0 - trans.detach())[keep]
-    # mip-NeRF 360's distortion: sum_ij w_i w_j |m_i - m_j| + 1/3 sum_i w_i^2 d_i over each ray's samples
-    # (metres), in O(S) with prefix sums; it is lowest when the weight sits in one short interval
-    mid = s * dirs.norm(dim=-1)[..., None]  # [V, R, S] sample positions along the ray (metres)
-    wm = weights * mid
-    cw, cwm = torch.cumsum(weights, -1) - weights, torch.cumsum(wm, -1) - wm  # sums over earlier samples
-    width = (step * dirs.norm(dim=-1))[..., None]
-    distortion = 2 * (wm * cw - weights * cwm).sum(-1) + (weights * weights * width).sum(-1) / 3
-    out = {"alpha": weights.sum(-1), "distortion": distortion, "opacity": opacity, "occluded": occluded, "offset": off, "x_sk": xk,
+    ray_len = dirs.norm(dim=-1)
+    dist = distortion(weights, s * ray_len[..., None], (step * ray_len)[..., None].expand(V, R, S))
+    out = {"alpha": weights.sum(-1), "distortion": dist, "opacity": opacity, "occluded": occluded, "offset": off, "x_sk": xk,
            "view": view_of}
     if with_surface:
         cum = torch.cumsum(weights, -1)

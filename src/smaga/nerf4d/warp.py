@@ -8,6 +8,8 @@ Backward (observation -> canonical), the direction the NeRF needs: the weights o
 from its distance to the posed bones of frame t (equal to the canonical point's distance to the canonical
 bones, because each bone moves rigidly), and x_c = sum_j w_j inv(M_tj) x over its k nearest bones (blending
 the per-bone canonical copies, which keeps the result on the right side of every joint).
+With `skirt` set, points away from the leg bones hand their leg weight to the root (a skirt hangs from
+the waist; smaga.body.bone_weights.skirt_weights), so every blend has k + 1 entries, the last the root's.
 Forward (canonical -> observation), used to carve the hull: x_t = sum_j w_j(x_c) M_tj x_c.
 """
 

@@ -1,11 +1,14 @@
-# The ablation stages, for the lead to merge into dvc.yaml under `stages:` (docs/ablations.md).
-# One cached stage per row (a dict foreach gives named rows: ablate@A0, ablate@B3, ...): each declares only its
-# own row's params plus the shared keys that row reads, so editing ablations.rows.B2 reruns ablate@B2 (and the
-# tables) and nothing else. `make ablations` runs `dvc repro ablation-tables`, which pulls every row in.
+# The ablation study (`make ablations`; docs/ablations.md), kept out of the root dvc.yaml so that `dvc repro`
+# (`make run`) builds only the main pipeline. One cached stage per row (a dict foreach gives named rows:
+# ablate@A0, ...): each declares only its own row's params plus the shared keys that row reads, so editing
+# ablations.rows.B2 reruns ablate@B2 (and the tables) and nothing else. Paths are relative to the repo root.
+vars:
+  - ../../params.yaml
 stages:
   ablate:
     foreach: ${ablations.rows}
     do:
+      wdir: ../..
       cmd: smaga ablate --params params.yaml ablations.row=${key}
       deps:
         - src/smaga/ablations/config.py
@@ -18,7 +21,7 @@ stages:
         - src/smaga/body
         - src/smaga/io
         - ${paths.root}/data/prepared/${subject.name}
-        - ${paths.root}/data/canonical/${subject.name}
+        - ${paths.root}/data/canonical/${subject.name}/gaussians.ply
       params:
         - ablations.rows.${key}
         - ablations.budget
@@ -33,6 +36,7 @@ stages:
       outs:
         - ${paths.root}/data/ablations/${subject.name}/${key}
   ablation-tables:
+    wdir: ../..
     cmd: smaga ablation-tables --params params.yaml
     deps:
       - src/smaga/ablations
