@@ -92,8 +92,8 @@ extract:
 nerf4d:
   skin_k: 4
   skin_sigma: 0.08
-  skin_skirt_inner: 0.08
-  skin_skirt_outer: 0.14
+  skin_skirt_inner: 0.0
+  skin_skirt_outer: 0.0
   bbox_margin: 0.45
   hull_resolution: 64
   hull_min_fraction: 0.85

@@ -1,8 +1,8 @@
 # The deformable 4D NeRF (schema: smaga.nerf4d.config.NeRF4DConfig); profiles scale it. See docs/pgi.md.
 skin_k: 4
 skin_sigma: 0.08
-skin_skirt_inner: 0.08
-skin_skirt_outer: 0.14
+skin_skirt_inner: 0.0
+skin_skirt_outer: 0.0
 bbox_margin: 0.45
 hull_resolution: 64
 hull_min_fraction: 0.85

@@ -20,7 +20,7 @@ graph:
   k: 8
 smad:
   model: {latent: 128, steps: 10, pose_window: 8, pose_latent: 32, latent_code: 32}
-  train: {iterations: 20000, checkpoint_every: 1000, log_every: 50}
+  train: {iterations: 20000, warmup: 0.3, checkpoint_every: 1000, log_every: 50}  # GPU: most steps on dynamics
 nerf4d:
   hull_resolution: 128
   plane_res: [64, 256]

@@ -14,8 +14,9 @@ class NeRF4DConfig:
     skin_sigma: float = 0.08  # falloff length of the bone weights (metres); wide so skirts blend hips and legs
     # skirt-aware weights (smaga.body.bone_weights.skirt_weights): a point farther than skin_skirt_inner from
     # every leg bone hands its leg weight to the root, fully beyond skin_skirt_outer; outer <= inner disables
-    skin_skirt_inner: float = 0.08  # metres, about a thigh's radius: the leg's own skin keeps leg weights
-    skin_skirt_outer: float = 0.14
+    # (default off: it lowered IoU and coverage on skirt_long, docs/pgi.md "Status"; try 0.08 / 0.14)
+    skin_skirt_inner: float = 0.0  # metres, about a thigh's radius: the leg's own skin keeps leg weights
+    skin_skirt_outer: float = 0.0
     bbox_margin: float = 0.45  # canonical box = canonical joints' box grown by this (metres), z clamped at 0
     # visual hull carved from the masks in canonical space
     hull_resolution: int = 64  # voxels along the box's longest side

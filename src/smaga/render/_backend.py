@@ -61,6 +61,9 @@ def load_cpp() -> ModuleType:
     folder.mkdir(parents=True, exist_ok=True)
     try:
         with _locked(folder.with_suffix(".lock")):
+            # torch's own baton file outlives a build that was killed; under our flock (which the OS releases
+            # when its holder dies) no other build can be running, so a baton left here is stale
+            (folder / "lock").unlink(missing_ok=True)
             return load(
                 name=EXT_NAME,
                 sources=[str(CSRC / s) for s in SOURCES],
