@@ -81,7 +81,7 @@ def test_an_evaluation_setting_reruns_only_evaluation(tiny_repo):
 def test_a_garment_change_reruns_the_subject(tiny_repo):
     repo, env = tiny_repo
     _edit_params(repo, lambda p: p["subject"]["garment"].update(length=float(p["subject"]["garment"]["length"]) * 0.9))
-    status = yaml.safe_load(_sh([sys.executable, "-m", "dvc", "status", "--json"], repo, env)) or {}
+    status = yaml.safe_load(_sh([sys.executable, "-m", "dvc", "status", "dvc.yaml", "--json"], repo, env)) or {}
     assert set(status) == {"prepare"}, status  # downstream stages change only once prepare's output does
     out = _sh([sys.executable, "-m", "dvc", "repro", "prepare"], repo, env)
     assert _ran(out) == {"prepare"}

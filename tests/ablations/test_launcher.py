@@ -26,6 +26,7 @@ def _multirun(root: Path, rows: str, launcher: str = "submitit_local") -> subpro
                    "hydra.launcher.timeout_min=10", f"ablations.row={rows}"], root)
 
 
+@pytest.mark.slow  # a whole tiny row in a submitit job: ~3 min; the failing-sweep test below covers the launcher
 def test_submitit_local_runs_a_row(ball_root):
     proc = _multirun(ball_root, "C0")
     assert proc.returncode == 0, proc.stderr[-3000:]
