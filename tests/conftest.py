@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -95,3 +97,26 @@ def make_ball_subject(root: Path, size: int = 24, frames_per_seq: int = 6) -> Pa
 def ball_subject(tmp_path_factory) -> Path:
     """A tiny analytic prepared subject (read-only: copy it before modifying)."""
     return make_ball_subject(tmp_path_factory.mktemp("prepared"))
+
+
+def sh_ok(args: list[str], cwd: Path, env: dict[str, str]) -> str:
+    """Run a command; fail the test with the tail of its output unless it exits 0; return stdout + stderr."""
+    proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True)
+    assert proc.returncode == 0, f"{' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
+    return proc.stdout + proc.stderr
+
+
+def stages_ran(dvc_output: str) -> set[str]:
+    """The DVC stages a `dvc repro` log says it ran."""
+    return set(re.findall(r"Running stage '([^']+)'", dvc_output))
+
+
+@pytest.fixture()
+def one_thread():
+    """One torch intra-op thread for tiny tensors (thread hand-off would dominate, and thrash under load)."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

@@ -6,7 +6,6 @@ Every stage that joins dvc.yaml is exercised here, so CI runs the full pipeline 
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -15,17 +14,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tests.conftest import REPO
+from tests.conftest import REPO, sh_ok, stages_ran
 
 
-def _sh(args: list[str], cwd: Path, env: dict[str, str]) -> str:
-    proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True)
-    assert proc.returncode == 0, f"{' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
-    return proc.stdout + proc.stderr
-
-
-def _ran(output: str) -> set[str]:
-    return set(re.findall(r"Running stage '([^']+)'", output))
 
 
 @pytest.fixture(scope="module")
@@ -46,23 +37,23 @@ def tiny_repo(tmp_path_factory) -> tuple[Path, dict[str, str]]:
     )
     assert params.returncode == 0, params.stderr
     (dest / "params.yaml").write_text(params.stdout)
-    _sh(["git", "init", "-q"], dest, env)
-    _sh(["git", "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A"], dest, env)
-    _sh(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "e2e"], dest, env)
+    sh_ok(["git", "init", "-q"], dest, env)
+    sh_ok(["git", "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A"], dest, env)
+    sh_ok(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "e2e"], dest, env)
     return dest, env
 
 
 def test_dvc_repro_tiny_runs_every_stage_then_is_a_no_op(tiny_repo):
     repo, env = tiny_repo
     stages = set(yaml.safe_load((repo / "dvc.yaml").read_text())["stages"])
-    first = _sh([sys.executable, "-m", "dvc", "repro"], repo, env)
+    first = sh_ok([sys.executable, "-m", "dvc", "repro"], repo, env)
     expected = {s for s in stages if s != "evaluate"} | {f"evaluate@{m}" for m in ("smad", "lbs")}
-    assert _ran(first) == expected, first[-2000:]
+    assert stages_ran(first) == expected, first[-2000:]
     prepared = repo / "data" / "prepared" / "skirt_long"
     assert (repo / "reports" / "index.html").is_file()
     assert (prepared / "splits.json").is_file() and (prepared / "gt" / "garment_vertices.npy").is_file()
-    second = _sh([sys.executable, "-m", "dvc", "repro"], repo, env)
-    assert _ran(second) == set(), second[-2000:]
+    second = sh_ok([sys.executable, "-m", "dvc", "repro"], repo, env)
+    assert stages_ran(second) == set(), second[-2000:]
 
 
 def _edit_params(repo: Path, edit) -> None:
@@ -74,14 +65,14 @@ def _edit_params(repo: Path, edit) -> None:
 def test_an_evaluation_setting_reruns_only_evaluation(tiny_repo):
     repo, env = tiny_repo
     _edit_params(repo, lambda p: p["evaluate"]["motion"].update(spike_factor=3.0))
-    out = _sh([sys.executable, "-m", "dvc", "repro"], repo, env)
-    assert _ran(out) == {"evaluate@smad", "evaluate@lbs", "report"}, out[-2000:]
+    out = sh_ok([sys.executable, "-m", "dvc", "repro"], repo, env)
+    assert stages_ran(out) == {"evaluate@smad", "evaluate@lbs", "report"}, out[-2000:]
 
 
 def test_a_garment_change_reruns_the_subject(tiny_repo):
     repo, env = tiny_repo
     _edit_params(repo, lambda p: p["subject"]["garment"].update(length=float(p["subject"]["garment"]["length"]) * 0.9))
-    status = yaml.safe_load(_sh([sys.executable, "-m", "dvc", "status", "dvc.yaml", "--json"], repo, env)) or {}
+    status = yaml.safe_load(sh_ok([sys.executable, "-m", "dvc", "status", "dvc.yaml", "--json"], repo, env)) or {}
     assert set(status) == {"prepare"}, status  # downstream stages change only once prepare's output does
-    out = _sh([sys.executable, "-m", "dvc", "repro", "prepare"], repo, env)
-    assert _ran(out) == {"prepare"}
+    out = sh_ok([sys.executable, "-m", "dvc", "repro", "prepare"], repo, env)
+    assert stages_ran(out) == {"prepare"}

@@ -7,7 +7,6 @@ on the ball subject; the inputs (prepared subject, canonical Gaussians) are file
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import subprocess
 import sys
@@ -17,19 +16,11 @@ import pytest
 import yaml
 
 from tests.ablations.conftest import TINY, populate
-from tests.conftest import REPO
+from tests.conftest import REPO, sh_ok, stages_ran
 
 ROWS = ("A4", "C0")
 
 
-def _sh(args: list[str], cwd: Path, env: dict[str, str]) -> str:
-    proc = subprocess.run(args, cwd=cwd, env=env, capture_output=True, text=True)
-    assert proc.returncode == 0, f"{' '.join(args)} failed:\n{proc.stdout[-3000:]}\n{proc.stderr[-3000:]}"
-    return proc.stdout + proc.stderr
-
-
-def _ran(output: str) -> set[str]:
-    return set(re.findall(r"Running stage '([^']+)'", output))
 
 
 def stage_blocks() -> dict:
@@ -53,14 +44,14 @@ def repo(tmp_path, ball_subject) -> tuple[Path, dict[str, str]]:
     (dest / ".gitignore").write_text("/data/\n/reports/\n*.tmp-*\n__pycache__/\n")
     (dest / "dvc.yaml").write_text(yaml.safe_dump({"stages": stage_blocks()}, sort_keys=False))
     env = dict(os.environ, PATH=f"{Path(sys.executable).parent}:{os.environ['PATH']}", DVC_NO_ANALYTICS="1")
-    params = yaml.safe_load(_sh([sys.executable, "-m", "smaga.cli", "params", *TINY], dest, env))
+    params = yaml.safe_load(sh_ok([sys.executable, "-m", "smaga.cli", "params", *TINY], dest, env))
     params["ablations"]["rows"] = {k: params["ablations"]["rows"][k] for k in ROWS}
     (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
     populate(dest, ball_subject)
     git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
-    _sh(["git", "init", "-q"], dest, env)
-    _sh([*git, "add", "-A"], dest, env)
-    _sh([*git, "commit", "-qm", "ablations"], dest, env)
+    sh_ok(["git", "init", "-q"], dest, env)
+    sh_ok([*git, "add", "-A"], dest, env)
+    sh_ok([*git, "commit", "-qm", "ablations"], dest, env)
     return dest, env
 
 
@@ -69,16 +60,16 @@ def test_rows_are_cached_and_rerun_alone(repo):
     dest, env = repo
     dvc = [sys.executable, "-m", "dvc"]
     # the tables stage sits downstream of every row (its dep is the folder holding the rows' outputs)
-    dag = _sh([*dvc, "dag", "--dot", "ablation-tables"], dest, env)
+    dag = sh_ok([*dvc, "dag", "--dot", "ablation-tables"], dest, env)
     assert all(f"ablate@{r}" in dag for r in ROWS), dag
-    first = _sh([*dvc, "repro", "--glob", "ablate@*"], dest, env)
-    assert _ran(first) == {f"ablate@{r}" for r in ROWS}, first[-2000:]
+    first = sh_ok([*dvc, "repro", "--glob", "ablate@*"], dest, env)
+    assert stages_ran(first) == {f"ablate@{r}" for r in ROWS}, first[-2000:]
     assert (dest / "data" / "ablations" / "ball" / "C0" / "row.json").is_file()
-    assert _ran(_sh([*dvc, "repro", "--glob", "ablate@*"], dest, env)) == set()
+    assert stages_ran(sh_ok([*dvc, "repro", "--glob", "ablate@*"], dest, env)) == set()
     params = yaml.safe_load((dest / "params.yaml").read_text())
     params["ablations"]["rows"]["C0"]["smad"]["bone_sigma"] = 0.12
     (dest / "params.yaml").write_text(yaml.safe_dump(params, sort_keys=False))
-    again = _sh([*dvc, "repro", "--glob", "ablate@*"], dest, env)
-    assert _ran(again) == {"ablate@C0"}, again[-2000:]
+    again = sh_ok([*dvc, "repro", "--glob", "ablate@*"], dest, env)
+    assert stages_ran(again) == {"ablate@C0"}, again[-2000:]
     row = yaml.safe_load((dest / "data" / "ablations" / "ball" / "C0" / "row.json").read_text())
     assert row["smad"]["bone_sigma"] == 0.12

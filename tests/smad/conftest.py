@@ -1,14 +1,10 @@
-"""SMAD tests run tiny tensors: one intra-op thread avoids thread hand-off dominating (and thrashing under load)."""
+"""SMAD tests run tiny tensors on one torch thread (tests/conftest.py: one_thread)."""
 
 from __future__ import annotations
 
 import pytest
-import torch
 
 
 @pytest.fixture(autouse=True)
-def _one_thread():
-    before = torch.get_num_threads()
-    torch.set_num_threads(1)
+def _one_thread(one_thread):
     yield
-    torch.set_num_threads(before)
