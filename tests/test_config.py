@@ -74,3 +74,14 @@ def test_cli_reports_bad_config_in_one_line():
     assert proc.returncode == 2
     lines = proc.stderr.strip().splitlines()
     assert len(lines) == 1 and "synth.resolution" in lines[0]
+
+
+def test_dvc_exp_run_composition_validates(tmp_path):
+    """`dvc exp run -S ...` composes conf/ itself (without importing smaga): its params.yaml must validate."""
+    from dvc.utils.hydra import compose_and_dump
+
+    out = tmp_path / "params.yaml"
+    compose_and_dump(out, str(conf_dir()), None, "config", str(REPO), ["synth.resolution=96", "subject=dress"])
+    cfg = load_params(out)
+    assert cfg.synth.resolution == 96 and cfg.subject.name == "dress"
+    assert cfg == compose(["synth.resolution=96", "subject=dress"])
