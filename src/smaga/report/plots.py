@@ -21,6 +21,17 @@ def _axes(n: int, title: str):
     return fig, axes[0]
 
 
+def _per_split_figure(fig, axes, splits: list[str], ylabel: str, legend_size: int) -> str:
+    """Label the per-split panels (title, frame axis, y label, one legend) and encode the figure."""
+    for ax, split in zip(axes, splits):
+        ax.set_title(split, fontsize=9)
+        ax.set_xlabel("frame of the split", fontsize=8)
+    axes[0].set_ylabel(ylabel, fontsize=8)
+    axes[0].legend(fontsize=legend_size)
+    fig.tight_layout()
+    return figure_uri(fig)
+
+
 def motion_plot(frames: dict[str, pd.DataFrame], splits: list[str]) -> str:
     """Motion error per frame (first camera of each split), methods overlaid; returns a PNG data URI.
 
@@ -33,12 +44,7 @@ def motion_plot(frames: dict[str, pd.DataFrame], splits: list[str]) -> str:
             rows = table[table["split"] == split]
             rows = rows[rows["cam"] == rows["cam"].iloc[0]] if len(rows) else rows
             ax.plot(range(len(rows)), rows["motion_error"], label=method, lw=1.2)
-        ax.set_title(split, fontsize=9)
-        ax.set_xlabel("frame of the split", fontsize=8)
-    axes[0].set_ylabel("L1 of temporal difference", fontsize=8)
-    axes[0].legend(fontsize=8)
-    fig.tight_layout()
-    return figure_uri(fig)
+    return _per_split_figure(fig, axes, splits, "L1 of temporal difference", legend_size=8)
 
 
 def geometry_plot(geometry: dict[str, pd.DataFrame], splits: list[str]) -> str:
@@ -50,9 +56,4 @@ def geometry_plot(geometry: dict[str, pd.DataFrame], splits: list[str]) -> str:
             colour = f"C{k}"
             ax.plot(range(len(rows)), rows["garment_error_mm"], color=colour, lw=1.2, label=f"{method} garment")
             ax.plot(range(len(rows)), rows["body_error_mm"], color=colour, lw=1.0, ls="--", label=f"{method} body")
-        ax.set_title(split, fontsize=9)
-        ax.set_xlabel("frame of the split", fontsize=8)
-    axes[0].set_ylabel("mm", fontsize=8)
-    axes[0].legend(fontsize=7)
-    fig.tight_layout()
-    return figure_uri(fig)
+    return _per_split_figure(fig, axes, splits, "mm", legend_size=7)
