@@ -9,6 +9,7 @@ edge_features: true
 latent_code: true
 learn_skinning: true
 learn_gaussians: true
+learn_positions: true
 mobility: true
 mobility_init: 0.1
 integrator: semi_implicit
@@ -40,6 +41,7 @@ train:
   lr_opacity: 0.05
   lr_scale: 0.005
   lr_rotation: 0.001
+  lr_position: 0.0002
   lr_decay: 0.1
   grad_clip: 1.0
   noise_std: 0.02

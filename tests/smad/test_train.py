@@ -141,12 +141,13 @@ def test_gaussian_learning_rates_and_mobility_are_read(ball_root):
     base = fit(_trainer(_cfg(ball_root, "smad.train.warmup=0.5")), ball_root / "g.pt", None, stop_after=2,
                progress=False)
     for override in ("smad.train.lr_colour=0.5", "smad.train.lr_opacity=0.5", "smad.train.lr_scale=0.5",
-                     "smad.train.lr_rotation=0.5"):
+                     "smad.train.lr_rotation=0.5", "smad.train.lr_position=0.5"):
         other = fit(_trainer(_cfg(ball_root, "smad.train.warmup=0.5", override)), ball_root / f"{override}.pt",
                     None, stop_after=2, progress=False)
         assert other[-1]["total"] != base[-1]["total"], override
-    fixed = _trainer(_cfg(ball_root, "smad.learn_gaussians=false")).sim
+    fixed = _trainer(_cfg(ball_root, "smad.learn_gaussians=false", "smad.learn_positions=false")).sim
     assert fixed.gaussian_parameters() == {} and "base_dc" in dict(fixed.named_buffers())
+    assert fixed.x_offset is None and torch.equal(fixed.x_nodes(), fixed.x_rest)
     gate = _trainer(_cfg(ball_root, "smad.mobility_init=0.3")).sim.mobility()
     assert gate.shape == (len(gate), 1) and torch.allclose(gate, torch.full_like(gate, 0.3))
     assert _trainer(_cfg(ball_root, "smad.mobility=false")).sim.mobility() is None

@@ -53,6 +53,7 @@ class TrainConfig:
     lr_opacity: float = 0.05
     lr_scale: float = 5e-3
     lr_rotation: float = 1e-3
+    lr_position: float = 2e-4  # metres per step scale (3DGS: 1.6e-4 x scene radius, ours about 1 m)
     lr_decay: float = 0.1  # final / initial learning rate (exponential schedule)
     grad_clip: float = 1.0  # max global gradient norm
     noise_std: float = 0.02  # random-walk noise on the velocity history, in units of the velocity std
@@ -73,6 +74,7 @@ class SmadConfig:
     latent_code: bool = True  # A4: decoder U_psi(z_i, h_i) with a learnable code z_i per node
     learn_skinning: bool = True  # optimise the nodes' skinning weights of the driving motion
     learn_gaussians: bool = True  # optimise the node Gaussians' colour, opacity, scale, rotation (as 3DGS does)
+    learn_positions: bool = True  # optimise the nodes' canonical positions too (3DGS means; PGI's are coarse)
     mobility: bool = True  # per-node learned gate m_i in (0, 1) on the residual acceleration (and on the prior)
     mobility_init: float = 0.1  # initial m_i of every node
     integrator: str = "semi_implicit"  # semi_implicit (v then x, symplectic) | explicit (x with old v)

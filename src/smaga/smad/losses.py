@@ -44,7 +44,7 @@ def regularisers(sim: Smad, ro: Rollout) -> dict[str, Tensor]:
     """L_iso and L_damp over the output frames' states, L_fd over the integrated steps (when A1 is on)."""
     cfg, s = sim.cfg, sim.stats
     out_steps = [(st, ev) for st, ev in ro.steps if st.frame in ro.frames]
-    iso = torch.stack([iso_loss(ev.y, sim.senders, sim.receivers, sim.rest_lengths, s.edge_scale)
+    iso = torch.stack([iso_loss(ev.y, sim.senders, sim.receivers, sim.edge_rest_lengths(), s.edge_scale)
                        for _, ev in out_steps]).mean()
     damp = torch.stack([damp_loss(st.u, s.vel_std) for st, _ in out_steps]).mean()
     terms = {"iso": iso, "damp": damp}

@@ -125,6 +125,8 @@ class Smad(nn.Module):
                 setattr(self, name, nn.Parameter(t))
             else:
                 self.register_buffer(name, t)
+        # canonical position offsets (rest frame): PGI's centres are a voxel clustering, not the surface itself
+        self.x_offset = nn.Parameter(torch.zeros(M, 3)) if cfg.learn_positions else None
         logits = torch.log(init_weights.clamp_min(1e-4))
         self.skin_logits = nn.Parameter(logits) if cfg.learn_skinning else None
         if self.skin_logits is None:
@@ -169,11 +171,29 @@ class Smad(nn.Module):
                             self.log_k_edge) if p is not None]
 
     def gaussian_parameters(self) -> dict[str, list[nn.Parameter]]:
-        """The node Gaussians' colour, opacity, scale and rotation by learning-rate group (empty when fixed)."""
-        if not self.cfg.learn_gaussians:
-            return {}
-        return {"colour": [self.base_dc], "opacity": [self.base_opacity], "scale": [self.base_log_scales],
-                "rotation": [self.base_quats]}
+        """The node Gaussians' colour, opacity, scale, rotation and position by learning-rate group (only the
+        learned ones)."""
+        groups = {}
+        if self.cfg.learn_gaussians:
+            groups = {"colour": [self.base_dc], "opacity": [self.base_opacity], "scale": [self.base_log_scales],
+                      "rotation": [self.base_quats]}
+        if self.x_offset is not None:
+            groups["position"] = [self.x_offset]
+        return groups
+
+    def x_nodes(self) -> Tensor:
+        """[M, 3] the nodes' rest-frame positions: the graph's, plus the learned offsets."""
+        return self.x_rest if self.x_offset is None else self.x_rest + self.x_offset
+
+    def edge_rest_lengths(self) -> Tensor:
+        """[E] rest lengths L_ij of the current canonical shape: the graph's, changed by what the learned
+        offsets changed (detached: the springs follow the shape, they do not pull it back)."""
+        if self.x_offset is None:
+            return self.rest_lengths
+        x = self.x_nodes().detach()
+        moved = (x[self.senders] - x[self.receivers]).norm(dim=-1)
+        initial = (self.x_rest[self.senders] - self.x_rest[self.receivers]).norm(dim=-1)
+        return self.rest_lengths + moved - initial
 
     def mobility(self) -> Tensor | None:
         """[M, 1] gate m_i in (0, 1) on the residual acceleration, or None (smad.mobility=false)."""
@@ -192,7 +212,8 @@ class Smad(nn.Module):
         """Run the network on a state: residual acceleration and node latents. noise [M, tau_v, 3] or None."""
         s, W, t = self.stats, self.skinning_weights(), state.frame
         frames = torch.clamp(torch.tensor([t - 1, t, t + 1]), 0, drv.n_frames - 1)
-        x3 = node_positions(self.x_rest, W, drv, frames)  # [3, M, 3] world
+        x_nodes = self.x_nodes()
+        x3 = node_positions(x_nodes, W, drv, frames)  # [3, M, 3] world
         a_drv = (((x3[2] - 2 * x3[1] + x3[0]) / drv.dt**2) @ drv.root_rot[t]).detach()
         y = to_root(x3[1:2], drv, frames[1:2])[0] + state.r
         hist = state.hist if noise is None else state.hist + noise
@@ -200,7 +221,7 @@ class Smad(nn.Module):
         g = torch.cat([g[:3] / s.omega_std, g[3:6] / s.root_acc_std, g[6:]])
         e = self.pose_embed(pose_window(drv.pose6d, t, self.cfg.model.pose_window), g, W)
         res_scale = self.cfg.max_residual / 3  # the cap spans about +-3 normalised units
-        nodes = torch.cat([(self.x_rest - self.centre) / s.extent, state.r / res_scale,
+        nodes = torch.cat([(x_nodes.detach() - self.centre) / s.extent, state.r / res_scale,
                            hist.reshape(self.n_nodes, -1) / s.vel_std, a_drv / s.acc_std, e], -1)
         edges = self._edge_features(y, state.r) if self.edge_in else None
         out, h = self.core(nodes, edges, self.senders, self.receivers, self.adjacency)
@@ -217,7 +238,7 @@ class Smad(nn.Module):
         ell = self.stats.edge_scale
         d = y[self.senders] - y[self.receivers]
         length = d.norm(dim=-1, keepdim=True)
-        parts = [d / ell, length / ell, (length - self.rest_lengths[:, None]) / ell,
+        parts = [d / ell, length / ell, (length - self.edge_rest_lengths()[:, None]) / ell,
                  (r[self.senders] - r[self.receivers]) / ell]
         if self.cfg.adaptive_stiffness:
             parts.append((self.log_k_edge - self.log_k_edge.detach().mean())[:, None])
@@ -249,7 +270,7 @@ class Smad(nn.Module):
         d = ev.y[self.senders] - ev.y[self.receivers]
         length = d.norm(dim=-1, keepdim=True).clamp_min(1e-9)
         k_e = self.log_k_edge.exp()[:, None]
-        f = self.adjacency[:, None] * k_e * (length - self.rest_lengths[:, None]) * d / length
+        f = self.adjacency[:, None] * k_e * (length - self.edge_rest_lengths()[:, None]) * d / length
         springs = torch.zeros_like(ev.y).index_add_(0, self.receivers, f)
         k_pin, gamma = self.log_k_pin.exp()[:, None], self.log_gamma.exp()[:, None]
         a = -ev.a_drv - k_pin * state.r - gamma * state.u + springs
@@ -263,7 +284,7 @@ class Smad(nn.Module):
         h = None renders the node Gaussians without U_psi's deltas (the warm-up phase, no network evaluation).
         """
         W, t = self.skinning_weights(), state.frame
-        x_drv = node_positions(self.x_rest, W, drv, torch.tensor([t]))[0]
+        x_drv = node_positions(self.x_nodes(), W, drv, torch.tensor([t]))[0]
         if h is None:
             delta = self.x_rest.new_zeros(self.n_nodes, N_APPEARANCE)
         else:

@@ -64,7 +64,8 @@ class Trainer:
         t = cfg.train
         self.warmup = warmup_iterations(cfg)
         gauss = sim.gaussian_parameters()
-        lrs = {"colour": t.lr_colour, "opacity": t.lr_opacity, "scale": t.lr_scale, "rotation": t.lr_rotation}
+        lrs = {"colour": t.lr_colour, "opacity": t.lr_opacity, "scale": t.lr_scale, "rotation": t.lr_rotation,
+               "position": t.lr_position}
         groups = [{"params": sim.network_parameters(), "lr": t.lr},
                   {"params": sim.per_node_parameters(), "lr": t.lr_appearance}]
         groups += [{"params": gauss[k], "lr": lrs[k]} for k in lrs if k in gauss]
