@@ -98,6 +98,10 @@ nerf4d:
   hull_resolution: 64
   hull_min_fraction: 0.85
   hull_dilate_px: 2
+  hull_prune_at: []
+  hull_prune_opacity: 0.02
+  hull_prune_margin: 1
+  hull_prune_times: 16
   plane_res:
   - 32
   - 96
@@ -370,9 +374,10 @@ ablations:
   budget:
     smad:
       train:
-        iterations: 200
-        window_end: 4
-        checkpoint_every: 50
+        iterations: 600
+        warmup: 0.5
+        window_end: 6
+        checkpoint_every: 100
     graph:
-      n_nodes: 500
+      n_nodes: 1000
   split: test_pose

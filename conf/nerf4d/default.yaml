@@ -7,6 +7,10 @@ bbox_margin: 0.45
 hull_resolution: 64
 hull_min_fraction: 0.85
 hull_dilate_px: 2
+hull_prune_at: []
+hull_prune_opacity: 0.02
+hull_prune_margin: 1
+hull_prune_times: 16
 plane_res: [32, 96]
 features: 8
 hidden: 64

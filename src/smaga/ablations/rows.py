@@ -5,7 +5,7 @@
 
 The node-count rows (table C) give the paper's M. The budgeted `graph.n_nodes` (what the full model A4 runs with)
 is taken as the image of the paper's full-model M (PAPER_FULL_NODES, row C4), so the documented factor is
-n_nodes / 40000: 500 / 40000 under the default CPU budget, 40000 / 40000 under the paper profile, 150 / 40000
+n_nodes / 40000: 1000 / 40000 under the default CPU budget, 40000 / 40000 under the paper profile, 150 / 40000
 under tiny.
 """
 

@@ -22,6 +22,13 @@ class NeRF4DConfig:
     hull_resolution: int = 64  # voxels along the box's longest side
     hull_min_fraction: float = 0.85  # a voxel survives when inside the (dilated) mask in this share of frames
     hull_dilate_px: int = 2  # mask dilation: tolerance for the garment's swing the skeleton does not explain
+    # occupancy refinement (smaga.nerf4d.prune): after these fractions of training, hull voxels whose opacity
+    # stays below hull_prune_opacity at every one of hull_prune_times frames go, survivors grow back by a margin
+    # (default off: on skirt_long the field's low density fills the hull, so it removed 1 % of it; docs/pgi.md)
+    hull_prune_at: list[float] = field(default_factory=list)
+    hull_prune_opacity: float = 0.02  # of one voxel: 1 - exp(-sigma * voxel)
+    hull_prune_margin: int = 1  # voxels
+    hull_prune_times: int = 16
     # K-Planes canonical field (density and colour; density modulated by space-time planes)
     plane_res: list[int] = field(default_factory=lambda: [32, 96])  # multi-scale spatial plane resolutions
     features: int = 8  # channels per plane and scale (cost grows with channels x planes, not resolution)

@@ -57,7 +57,8 @@ def run(cfg: SmagaConfig) -> None:
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     with atomic_dir(out_dir) as tmp:
         with Live(dir=str(tmp / "live"), dvcyaml=False, save_dvc_exp=False) as live:
-            last = train(model, warp, views, grid, occ, near, far, c, cfg.seed, live=live)
+            fit = train(model, warp, views, grid, occ, near, far, c, cfg.seed, live=live)
+            last, occ, near, far = fit.last, fit.occ, fit.near, fit.far
             t_train = time.perf_counter() - start - t_hull
             ious = silhouette_iou(model, warp, views, grid, occ, near, far, c.samples, c.iou_stride)
             live.log_metric("eval/silhouette_iou", float(np.mean(ious)), plot=False)
@@ -70,6 +71,7 @@ def run(cfg: SmagaConfig) -> None:
             "silhouette_iou_min": float(np.min(ious)),
             "iou_frames": len(ious),
             "hull_voxels": int(occ.sum()),
+            "hull_refinements": fit.refinements,
             "final_losses": last,
             "seconds": {"hull": t_hull, "train": t_train, "total": time.perf_counter() - start},
             "threads": cfg.threads,

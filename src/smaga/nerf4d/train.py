@@ -15,6 +15,7 @@ from smaga.io.subject import Camera, PreparedSubject
 from smaga.nerf4d.config import NeRF4DConfig
 from smaga.nerf4d.hull import Grid, carve, depth_ranges
 from smaga.nerf4d.model import NeRF4D, render_rays
+from smaga.nerf4d.prune import refine_occupancy
 from smaga.nerf4d.warp import SkeletonWarp
 
 _GROUND_SLACK = 0.05  # metres below z = 0 kept in the canonical box (feet, anti-aliased soles)
@@ -92,7 +93,7 @@ def build_hull(warp: SkeletonWarp, views: Views, cfg: NeRF4DConfig) -> tuple[Gri
 
 def view_ranges(warp: SkeletonWarp, views: Views, grid: Grid, occ: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
     """near, far [V, H*W] depth range of the hull in every view (near > far where the hull is absent)."""
-    x = grid.centres()[occ.flatten()]
+    x = grid.centres()[occ.flatten().cpu()].to(warp.joints_c.device)
     w = warp.canonical_weights(x)
     near, far = depth_ranges(lambda v: warp.forward(x, int(views.times[v]), w), views.cams,
                              radius=grid.voxel * math.sqrt(3) / 2)
@@ -153,17 +154,49 @@ def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg:
     return terms
 
 
+def mean_range(near: torch.Tensor, far: torch.Tensor) -> float:
+    """Mean depth range (camera depth units, metres) over the pixels the hull covers."""
+    valid = near < far
+    return float((far - near)[valid].mean()) if bool(valid.any()) else 0.0
+
+
+def prune_iterations(cfg: NeRF4DConfig) -> set[int]:
+    """The iterations after which the hull is refined (cfg.hull_prune_at: fractions of the run)."""
+    return {min(int(round(f * cfg.iterations)), cfg.iterations - 1) for f in cfg.hull_prune_at}
+
+
+@dataclass
+class Fit:
+    """What training leaves: the last logged losses, the (refined) hull and its depth ranges, and a log of the
+    refinements."""
+
+    last: dict[str, float]
+    occ: torch.Tensor
+    near: torch.Tensor
+    far: torch.Tensor
+    refinements: list[dict[str, float]]
+
+
 def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torch.Tensor, near: torch.Tensor,
-          far: torch.Tensor, cfg: NeRF4DConfig, seed: int, live=None) -> dict[str, float]:
-    """Optimise the model in place; returns the last logged loss terms."""
+          far: torch.Tensor, cfg: NeRF4DConfig, seed: int, live=None) -> Fit:
+    """Optimise the model in place, refining the hull at `prune_iterations(cfg)` (docs/pgi.md)."""
     fg, bg = ray_pools(views, near, far)
     if not any(len(f) for f in fg):
         raise SmagaError("nerf4d: no foreground pixel of any training frame lies inside the visual hull")
     gen = torch.Generator().manual_seed(seed)
     opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-15)
     last: dict[str, float] = {}
+    refinements = [{"iteration": 0.0, "voxels": float(occ.sum()), "mean_range": mean_range(near, far)}]
+    prune_at = prune_iterations(cfg)
+    times = torch.unique(torch.linspace(0, len(views) - 1, max(cfg.hull_prune_times, 1)).round().long())
     bar = tqdm(range(cfg.iterations), desc="nerf4d", unit="it", mininterval=2.0)
     for it in bar:
+        if it in prune_at and it > 0:
+            occ = refine_occupancy(model, grid, occ, views.times[times.to(views.times.device)],
+                                   cfg.hull_prune_opacity, cfg.hull_prune_margin)
+            near, far = (r.to(near.device) for r in view_ranges(warp, views, grid, occ))
+            fg, bg = ray_pools(views, near, far)
+            refinements.append({"iteration": float(it), "voxels": float(occ.sum()), "mean_range": mean_range(near, far)})
         frac = it / max(cfg.iterations - 1, 1)
         for g in opt.param_groups:
             g["lr"] = cfg.lr * (cfg.lr_final_ratio + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
@@ -183,7 +216,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
                 for k, v in last.items():
                     live.log_metric(f"train/{k}", v)
                 live.next_step()
-    return last
+    return Fit(last, occ, near, far, refinements)
 
 
 @torch.no_grad()
