@@ -95,3 +95,10 @@ def test_missing_row_output_names_the_file_and_stage(tmp_path):
     with pytest.raises(SmagaError, match=r"ablate_B2.json.*dvc repro ablate@B2"):
         run_stage("ablation-tables", cfg)
     assert not (tmp_path / "reports" / "ablations").exists()
+
+
+def test_page_cells_show_counts_as_integers_and_metrics_with_their_precision():
+    from smaga.ablations.page import _cell
+
+    assert [_cell(v) for v in (5000.0, 0.0, 28.7921, 0.00927618, float("nan"), 989, "A4")] == [
+        "5000", "0", "28.79", "0.0093", "-", "989", "A4"]

@@ -24,6 +24,8 @@ def _cell(value) -> str:
     if isinstance(value, float):
         if math.isnan(value):
             return "-"
+        if value.is_integer():  # counts that pandas turned into floats (a column with a missing value)
+            return str(int(value))
         return f"{value:.4f}" if abs(value) < 1 else f"{value:.2f}"
     return str(value)
 
