@@ -204,6 +204,7 @@ smad:
   learn_skinning: true
   learn_gaussians: true
   learn_positions: true
+  pin_damper: true
   mobility: true
   mobility_init: 0.1
   integrator: semi_implicit
@@ -211,6 +212,7 @@ smad:
   bone_k: 4
   bone_sigma: 0.1
   lambda_iso: 0.1
+  iso_saturation: 1.0
   lambda_damp: 0.01
   lambda_fd: 0.01
   model:
@@ -287,6 +289,7 @@ ablations:
       about: base (vanilla GNN + pose deformation)
       smad:
         physics_reg: false
+        pin_damper: false
         adaptive_stiffness: false
         edge_features: false
         latent_code: false
@@ -345,6 +348,7 @@ ablations:
         deformer: none
         tau_v: 0
         physics_reg: false
+        pin_damper: false
         adaptive_stiffness: false
         edge_features: false
       paper_nodes: null

@@ -4,6 +4,7 @@ defaults:
   - _self_
 method: smad_a0
 physics_reg: false
+pin_damper: false
 adaptive_stiffness: false
 edge_features: false
 latent_code: false

@@ -6,5 +6,6 @@ method: smad_c0
 deformer: none
 tau_v: 0
 physics_reg: false
+pin_damper: false
 adaptive_stiffness: false
 edge_features: false

@@ -10,6 +10,7 @@ latent_code: true
 learn_skinning: true
 learn_gaussians: true
 learn_positions: true
+pin_damper: true
 mobility: true
 mobility_init: 0.1
 integrator: semi_implicit
@@ -17,6 +18,7 @@ max_residual: 0.3
 bone_k: 4
 bone_sigma: 0.1
 lambda_iso: 0.1
+iso_saturation: 1.0
 lambda_damp: 0.01
 lambda_fd: 0.01
 model:

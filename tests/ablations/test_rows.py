@@ -51,7 +51,8 @@ def test_table_a_adds_one_component_per_row():
     assert _changed(FULL_ROW) == set()
     on = [[getattr(ROWS[f"A{k}"].smad, s) for s in SWITCHES] for k in range(5)]
     assert on == [[k > j for j in range(4)] for k in range(5)]
-    assert _changed("A0") == {f"smad.{s}" for s in SWITCHES}
+    # the integrated pin-damper is A1's physics too (smad.pin_damper needs smad.physics_reg)
+    assert _changed("A0") == {f"smad.{s}" for s in SWITCHES} | {"smad.pin_damper"}
     assert _changed("A3") == {"smad.latent_code"}
 
 

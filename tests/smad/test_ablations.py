@@ -63,7 +63,7 @@ def test_a3_edge_features_see_rest_geometry():
 
 def test_a1_physics_regulariser_enters_the_loss():
     for flag in (True, False):
-        sim = _sim(physics_reg=flag, adaptive_stiffness=False)
+        sim = _sim(physics_reg=flag, adaptive_stiffness=False, pin_damper=flag)
         ro = rollout(sim, DRV, _moving_state(sim), 2, include_start=False)
         reg = regularisers(sim, ro)
         assert ("fd" in reg) == flag
@@ -104,7 +104,8 @@ def test_a4_latent_code_is_per_node():
 
 
 def test_c0_none_keeps_the_driving_motion_and_mlp_passes_no_messages():
-    none = _sim(deformer="none", physics_reg=False, adaptive_stiffness=False, edge_features=False, tau_v=0)
+    none = _sim(deformer="none", physics_reg=False, pin_damper=False, adaptive_stiffness=False, edge_features=False,
+                tau_v=0)
     assert torch.equal(_accel(none, _moving_state(none)), torch.zeros(none.n_nodes, 3))
     for kind, coupled in (("mlp", False), ("gnn", True)):
         sim = _sim(deformer=kind, edge_features=kind == "gnn")
@@ -150,6 +151,7 @@ def test_same_seed_same_model_other_seed_differs():
     (dict(deformer="cnn"), "deformer"), (dict(integrator="rk4"), "integrator"), (dict(tau_v=-1), "tau_v"),
     (dict(physics_reg=False), "adaptive_stiffness"), (dict(deformer="mlp"), "edge_features"),
     (dict(deformer="none", edge_features=False), "deformer=none"), (dict(max_residual=0.0), "max_residual"),
+    (dict(physics_reg=False, adaptive_stiffness=False), "pin_damper"), (dict(iso_saturation=-1.0), "iso_saturation"),
 ])
 def test_contradictory_options_raise(bad, match):
     with pytest.raises(SmagaError, match=match):

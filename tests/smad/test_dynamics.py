@@ -6,12 +6,15 @@ import pytest
 import torch
 
 from smaga.body.skeleton import skin
+import numpy as np
+
+from smaga.smad.driving import make_driving
 from smaga.smad.features import random_walk_noise
 from smaga.smad.graph_network import GraphNetwork
 from smaga.smad.losses import iso_loss
 from smaga.smad.rollout import rollout, rollout_sequence
 from smaga.smad.simulator import soft_cap
-from tests.smad.synthetic import make_sim, randomise_outputs, small_config, spin_driving
+from tests.smad.synthetic import PARENTS, REST_JOINTS, make_sim, randomise_outputs, small_config, spin_driving
 
 
 def test_untrained_core_outputs_zero():
@@ -70,6 +73,63 @@ def test_iso_zero_at_rest_and_gradient_by_finite_differences():
     assert float(iso_loss(x, *args)) < 1e-12
     y = (x + 0.01 * torch.randn(x.shape, generator=torch.Generator().manual_seed(0), dtype=torch.float64))
     assert torch.autograd.gradcheck(lambda p: iso_loss(p, *args), (y.requires_grad_(),))
+
+
+def test_iso_saturation_is_geman_mcclure_and_bounded():
+    """Closed form on one edge: rho(s) = c^2 s^2 / (s^2 + c^2); s^2 for small strains, never above c^2."""
+    senders, receivers, rest = torch.tensor([0]), torch.tensor([1]), torch.tensor([1.0], dtype=torch.float64)
+    for length, c in ((1.001, 1.0), (1.5, 1.0), (4.0, 0.5), (101.0, 2.0)):
+        y = torch.tensor([[0.0, 0, 0], [length, 0, 0]], dtype=torch.float64)
+        s = (length - 1.0) / 0.5
+        got = float(iso_loss(y, senders, receivers, rest, 0.5, saturation=c))
+        assert got == pytest.approx(c**2 * s**2 / (s**2 + c**2), rel=1e-12)
+        assert got <= c**2 and float(iso_loss(y, senders, receivers, rest, 0.5)) == pytest.approx(s**2)
+    sim = make_sim()
+    x = torch.as_tensor(sim.x_rest, dtype=torch.float64)
+    y = x + 0.05 * torch.randn(x.shape, generator=torch.Generator().manual_seed(1), dtype=torch.float64)
+    args = (sim.senders, sim.receivers, sim.rest_lengths.double(), 0.05, 1.0)
+    assert torch.autograd.gradcheck(lambda p: iso_loss(p, *args), (y.requires_grad_(),))
+
+
+def test_prior_springs_are_the_force_of_the_saturated_iso_energy():
+    """The A1 prior's edge springs = -grad of sum_ij A_ij k c^2 rho(e_ij / c) / 2 (autograd as the oracle)."""
+    cfg = small_config(physics_reg=True, adaptive_stiffness=False, iso_saturation=0.7)
+    sim = make_sim(cfg).double()
+    y = sim.x_rest + 0.03 * torch.randn(sim.x_rest.shape, generator=torch.Generator().manual_seed(2),
+                                         dtype=torch.float64)
+    y.requires_grad_(True)
+    d = y[sim.senders] - y[sim.receivers]
+    length = d.norm(dim=-1)
+    e, c = length - sim.edge_rest_lengths(), cfg.iso_saturation * sim.stats.edge_scale
+    k = sim.log_k_edge.exp().detach()
+    energy = 0.5 * (sim.adjacency * k * c**2 * e**2 / (e**2 + c**2)).sum()
+    (grad,) = torch.autograd.grad(energy, y)
+    with torch.no_grad():
+        f = sim.adjacency[:, None] * k * sim._spring_extension(length[:, None]) * d / length[:, None]
+        springs = torch.zeros_like(y).index_add_(0, sim.receivers, f)
+    # the graph is symmetric, so the energy counts every spring twice (i->j and j->i): force = -grad / 2
+    torch.testing.assert_close(springs, -0.5 * grad, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("pin_damper", [True, False])
+def test_constant_network_bias_settles_on_the_pin_or_drifts_without_it(pin_damper):
+    """A network that outputs a constant acceleration b on a motionless skeleton: with the integrated pin-damper
+    every node settles at the static equilibrium r = b / k_pin (closed form); without it r grows as b t^2 / 2."""
+    cfg = small_config(pin_damper=pin_damper, mobility=False, adaptive_stiffness=False, max_residual=1e4)
+    sim = make_sim(cfg)
+    b = torch.tensor([0.3, -0.2, 0.1])
+    last = [m for m in sim.core.decoder if isinstance(m, torch.nn.Linear)][-1]
+    with torch.no_grad():
+        last.bias.copy_(b / sim.stats.acc_std)
+    still = make_driving(PARENTS, REST_JOINTS, np.zeros((200, 3, 3)), np.zeros((200, 3)), 30.0)
+    with torch.no_grad():
+        ro = rollout(sim, still, sim.initial_state(0), 200, include_start=True)
+    r = ro.state.r
+    if pin_damper:
+        torch.testing.assert_close(r, (b / sim.log_k_pin.exp()).expand_as(r), rtol=1e-3, atol=1e-6)
+    else:
+        t = 199 / 30.0  # semi-implicit Euler: r_n = b dt^2 n (n + 1) / 2
+        torch.testing.assert_close(r, (b * t * (t + 1 / 30.0) / 2).expand_as(r), rtol=1e-3, atol=1e-6)  # float32 sum
 
 
 def test_random_walk_noise_variance():

@@ -3,6 +3,7 @@
 about: base (vanilla GNN + pose deformation)
 smad:
   physics_reg: false
+  pin_damper: false
   adaptive_stiffness: false
   edge_features: false
   latent_code: false

@@ -4,5 +4,6 @@ smad:
   deformer: none
   tau_v: 0
   physics_reg: false
+  pin_damper: false
   adaptive_stiffness: false
   edge_features: false

@@ -75,6 +75,7 @@ class SmadConfig:
     learn_skinning: bool = True  # optimise the nodes' skinning weights of the driving motion
     learn_gaussians: bool = True  # optimise the node Gaussians' colour, opacity, scale, rotation (as 3DGS does)
     learn_positions: bool = True  # optimise the nodes' canonical positions too (3DGS means; PGI's are coarse)
+    pin_damper: bool = True  # integrate A1's pin spring and damper (-k_pin r - gamma v); the network adds the rest
     mobility: bool = True  # per-node learned gate m_i in (0, 1) on the residual acceleration (and on the prior)
     mobility_init: float = 0.1  # initial m_i of every node
     integrator: str = "semi_implicit"  # semi_implicit (v then x, symplectic) | explicit (x with old v)
@@ -82,6 +83,7 @@ class SmadConfig:
     bone_k: int = 4  # bones per node in the initial skinning weights (smaga.body.bone_weights)
     bone_sigma: float = 0.1  # metres: falloff of the initial skinning weights
     lambda_iso: float = 0.1  # paper's weight of L_iso
+    iso_saturation: float = 1.0  # strain (median edge lengths) where L_iso saturates (Geman-McClure); 0 = squared
     lambda_damp: float = 0.01  # paper's weight of L_damp
     lambda_fd: float = 0.01  # weight of the A1 regulariser (ours; the paper gives none)
     model: ModelConfig = field(default_factory=ModelConfig)

@@ -22,11 +22,23 @@ def rgb_l1(pred: Tensor, target: Tensor) -> Tensor:
     return (pred - target).abs().mean()
 
 
-def iso_loss(y: Tensor, senders: Tensor, receivers: Tensor, rest_lengths: Tensor, scale: float) -> Tensor:
-    """mean_(i,j) ((|x_i - x_j| - L_ij) / scale)^2 over edges; y [M, 3], rest_lengths [E]."""
+def iso_loss(y: Tensor, senders: Tensor, receivers: Tensor, rest_lengths: Tensor, scale: float,
+             saturation: float = 0.0) -> Tensor:
+    """mean_(i,j) rho(s_ij) over edges, s_ij = (|x_i - x_j| - L_ij) / scale; y [M, 3], rest_lengths [E].
+
+    rho(s) = s^2 (saturation 0, the paper's), or the Geman-McClure kernel c^2 s^2 / (s^2 + c^2) with
+    c = saturation: s^2 for small strains, at most c^2. Why: the nodes ride on the skeleton, so an edge between
+    two limbs (thigh to thigh) is strained by the articulation itself, many edge lengths; squared, the 1 % of
+    such edges made 75-97 % of L_iso and the residual fought the skeleton (docs/smad.md).
+    """
     assert y.ndim == 2 and y.shape[1] == 3, f"y {tuple(y.shape)} != [M, 3]"
+    assert saturation >= 0, f"saturation {saturation} < 0"
     length = (y[senders] - y[receivers]).norm(dim=-1)
-    return (((length - rest_lengths) / scale) ** 2).mean()
+    s2 = ((length - rest_lengths) / scale) ** 2
+    if saturation > 0:
+        c2 = saturation**2
+        s2 = c2 * s2 / (s2 + c2)
+    return s2.mean()
 
 
 def damp_loss(u: Tensor, vel_std: float) -> Tensor:
@@ -44,7 +56,8 @@ def regularisers(sim: Smad, ro: Rollout) -> dict[str, Tensor]:
     """L_iso and L_damp over the output frames' states, L_fd over the integrated steps (when A1 is on)."""
     cfg, s = sim.cfg, sim.stats
     out_steps = [(st, ev) for st, ev in ro.steps if st.frame in ro.frames]
-    iso = torch.stack([iso_loss(ev.y, sim.senders, sim.receivers, sim.edge_rest_lengths(), s.edge_scale)
+    iso = torch.stack([iso_loss(ev.y, sim.senders, sim.receivers, sim.edge_rest_lengths(), s.edge_scale,
+                                cfg.iso_saturation)
                        for _, ev in out_steps]).mean()
     damp = torch.stack([damp_loss(st.u, s.vel_std) for st, _ in out_steps]).mean()
     terms = {"iso": iso, "damp": damp}

@@ -85,10 +85,14 @@ def check_config(cfg: SmadConfig) -> None:
         raise SmagaError("smad.adaptive_stiffness: needs smad.physics_reg (A2 builds on A1)")
     if cfg.edge_features and cfg.deformer != "gnn":
         raise SmagaError(f"smad.edge_features: only the gnn deformer passes messages (deformer={cfg.deformer})")
+    if cfg.pin_damper and not cfg.physics_reg:
+        raise SmagaError("smad.pin_damper: integrates A1's pin spring and damper, needs smad.physics_reg")
     if cfg.deformer == "none" and (cfg.physics_reg or cfg.tau_v):
         raise SmagaError("smad.deformer=none (C0) has no dynamics: set physics_reg=false and tau_v=0")
     if cfg.max_residual <= 0:
         raise SmagaError(f"smad.max_residual: {cfg.max_residual} <= 0")
+    if cfg.iso_saturation < 0:
+        raise SmagaError(f"smad.iso_saturation: {cfg.iso_saturation} < 0")
 
 
 def soft_cap(r: Tensor, max_norm: float) -> Tensor:
@@ -229,6 +233,8 @@ class Smad(nn.Module):
         gate = self.mobility()
         if gate is not None:  # rigidly carried parts learn m_i -> 0 and stay on the driving motion
             accel = gate * accel
+        if self.cfg.pin_damper:  # the spring-damper is integrated, not only a regulariser's target
+            accel = accel + self._pin_damper(state)
         if self.cfg.deformer == "none":
             accel = torch.zeros_like(accel)
         return Evaluation(accel=accel, h=h, y=y, a_drv=a_drv)
@@ -270,13 +276,29 @@ class Smad(nn.Module):
         d = ev.y[self.senders] - ev.y[self.receivers]
         length = d.norm(dim=-1, keepdim=True).clamp_min(1e-9)
         k_e = self.log_k_edge.exp()[:, None]
-        f = self.adjacency[:, None] * k_e * (length - self.edge_rest_lengths()[:, None]) * d / length
+        f = self.adjacency[:, None] * k_e * self._spring_extension(length) * d / length
         springs = torch.zeros_like(ev.y).index_add_(0, self.receivers, f)
-        k_pin, gamma = self.log_k_pin.exp()[:, None], self.log_gamma.exp()[:, None]
-        a = -ev.a_drv - k_pin * state.r - gamma * state.u + springs
+        free = -ev.a_drv + springs
         gate = self.mobility()
         # a node of mobility m_i is a fraction m_i free mass: the prior of a fully free node, gated like the network
+        if self.cfg.pin_damper:  # the pin-damper is integrated as it is (evaluate), the gate acts on the rest
+            return (free if gate is None else gate * free) + self._pin_damper(state)
+        a = free + self._pin_damper(state)
         return a if gate is None else gate * a
+
+    def _pin_damper(self, state: State) -> Tensor:
+        """[M, 3] -k_pin_i r_i - gamma_i v_i: the pull of the pin spring back to the driving position, and damping."""
+        k_pin, gamma = self.log_k_pin.exp()[:, None], self.log_gamma.exp()[:, None]
+        return -k_pin * state.r - gamma * state.u
+
+    def _spring_extension(self, length: Tensor) -> Tensor:
+        """[E, 1] extension of the prior's edge springs: |d| - L, or the force of L_iso's Geman-McClure energy
+        (smad.iso_saturation), e c^4 / (e^2 + c^2)^2, which lets go of edges the articulation strains."""
+        e = length - self.edge_rest_lengths()[:, None]
+        if self.cfg.iso_saturation <= 0:
+            return e
+        c2 = (self.cfg.iso_saturation * self.stats.edge_scale) ** 2
+        return e * c2**2 / (e**2 + c2) ** 2
 
     def gaussians(self, drv: Driving, state: State, h: Tensor | None) -> NodeGaussians:
         """Decode the rendered Gaussians of the state's frame from node latents h [M, latent] (U_psi).
