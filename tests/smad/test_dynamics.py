@@ -161,3 +161,23 @@ def test_training_window_outputs_frames_after_the_start():
     assert ro.frames == [4, 5, 6, 7] and ro.integrated == 4 and len(ro.steps) == 5 and ro.state.frame == 7
     with pytest.raises(AssertionError, match="beyond the sequence"):
         rollout(sim, drv, start, 9, include_start=False)
+
+
+def test_rest_lengths_follow_the_learned_positions():
+    """L_ij = graph rest length + (moved length - initial length), detached: a rigid shift of the learned
+    positions keeps every L_ij; moving one node changes exactly the lengths of its edges."""
+    sim = make_sim(small_config(learn_positions=True))
+    torch.testing.assert_close(sim.edge_rest_lengths(), sim.rest_lengths)
+    with torch.no_grad():
+        sim.x_offset += torch.tensor([0.1, -0.2, 0.05])
+    torch.testing.assert_close(sim.edge_rest_lengths(), sim.rest_lengths, atol=1e-6, rtol=0)
+    with torch.no_grad():
+        sim.x_offset[0] += torch.tensor([0.03, 0.0, 0.0])
+    x = sim.x_nodes()
+    expect = sim.rest_lengths + (x[sim.senders] - x[sim.receivers]).norm(dim=-1) - (
+        sim.x_rest[sim.senders] - sim.x_rest[sim.receivers]).norm(dim=-1)
+    got = sim.edge_rest_lengths()
+    touched = (sim.senders == 0) | (sim.receivers == 0)
+    torch.testing.assert_close(got, expect.detach(), atol=1e-6, rtol=0)
+    assert not got.requires_grad and (got - sim.rest_lengths)[touched].abs().min() > 1e-4
+    assert (got - sim.rest_lengths)[~touched].abs().max() < 1e-6

@@ -121,6 +121,8 @@ class Smad(nn.Module):
                           ("rest_lengths", torch.as_tensor(graph.rest_lengths, **f32)),
                           ("centre", x_rest.mean(0))):
             self.register_buffer(name, arr.clone())
+        x_s, x_r = self.x_rest[self.senders], self.x_rest[self.receivers]
+        self.register_buffer("initial_lengths", (x_s - x_r).norm(dim=-1), persistent=False)  # a constant
         # the node Gaussians of the graph: learned per node (3DGS) or fixed, U_psi's deltas act on top
         for name, arr in (("base_dc", n.colours_dc), ("base_opacity", n.opacity_logit),
                           ("base_log_scales", n.log_scales), ("base_quats", n.quats)):
@@ -196,8 +198,7 @@ class Smad(nn.Module):
             return self.rest_lengths
         x = self.x_nodes().detach()
         moved = (x[self.senders] - x[self.receivers]).norm(dim=-1)
-        initial = (self.x_rest[self.senders] - self.x_rest[self.receivers]).norm(dim=-1)
-        return self.rest_lengths + moved - initial
+        return self.rest_lengths + moved - self.initial_lengths
 
     def mobility(self) -> Tensor | None:
         """[M, 1] gate m_i in (0, 1) on the residual acceleration, or None (smad.mobility=false)."""
