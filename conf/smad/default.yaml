@@ -33,7 +33,7 @@ physics:
   damping_ratio: 0.3
 train:
   iterations: 3100
-  warmup: 0.98
+  warmup: 0.95
   window_start: 1
   window_end: 8
   window_ramp: 0.3

@@ -43,7 +43,7 @@ class TrainConfig:
     """Truncated backpropagation through rollout windows (HOOD / GNS recipe)."""
 
     iterations: int = 3100  # optimiser steps in all: warm-up steps (one frame each), then rollout windows
-    warmup: float = 0.98  # fraction of `iterations` spent warming up: appearance + skinning, deformer frozen
+    warmup: float = 0.95  # fraction of `iterations` spent warming up: appearance + skinning, deformer frozen
     window_start: int = 1  # curriculum: window length at the first iteration
     window_end: int = 8  # ... growing linearly to this length
     window_ramp: float = 0.3  # fraction of the dynamics iterations (after warm-up) over which the window grows
