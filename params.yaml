@@ -120,6 +120,9 @@ nerf4d:
   w_alpha: 1.0
   w_sparsity: 0.002
   w_distortion: 0.0
+  distortion_start: 0.0
+  w_binary: 0.05
+  binary_start: 0.3
   w_occlusion: 0.05
   w_tv: 0.0005
   w_time_smooth: 0.001

@@ -50,6 +50,11 @@ class NeRF4DConfig:
     w_alpha: float = 1.0
     w_sparsity: float = 0.002  # mean sample opacity: no density where nothing asks for it
     w_distortion: float = 0.0  # mip-NeRF 360 distortion (metres): each ray's weight gathers on one surface
+    distortion_start: float = 0.0  # fraction of training before which the distortion term is off
+    # binary term: mean 4 a (1 - a) of the sample opacities a, each sample empty or solid instead of the fog
+    # that fills the loose hull (skirt_long: coverage 0.65 -> 0.87, precision 0.43 -> 0.48; docs/pgi.md)
+    w_binary: float = 0.05
+    binary_start: float = 0.3  # fraction of training before which it is off: the shape forms first
     w_occlusion: float = 0.05  # opacity of samples hidden behind the first surface: interiors empty into shells
     w_tv: float = 0.0005  # total variation of the spatial planes
     w_time_smooth: float = 0.001  # second difference along time of the space-time planes

@@ -134,13 +134,22 @@ def gather_rays(views: Views, vids: torch.Tensor, pix: torch.Tensor, near: torch
     return o, d, torch.gather(near[vids], 1, pix), torch.gather(far[vids], 1, pix), rgb, mask
 
 
-def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg: NeRF4DConfig) -> dict[str, torch.Tensor]:
-    """Named loss terms (already weighted) of one batch; `total` is their sum."""
+def binary(opacity: torch.Tensor) -> torch.Tensor:
+    """Mean 4 a (1 - a) over sample opacities: 1 for a half-transparent fog sample, 0 for empty or solid ones."""
+    return (4.0 * opacity * (1.0 - opacity)).mean() if opacity.numel() else opacity.sum() * 0.0
+
+
+def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg: NeRF4DConfig,
+           frac: float = 1.0) -> dict[str, torch.Tensor]:
+    """Named loss terms (already weighted) of one batch at `frac` of training; `total` is their sum."""
     zero = rgb.sum() * 0.0
+    w_dist = cfg.w_distortion if frac >= cfg.distortion_start else 0.0
+    w_bin = cfg.w_binary if frac >= cfg.binary_start else 0.0
     terms = {
         "rgb": cfg.w_rgb * (out["rgb"] - rgb).pow(2).mean(),
         "alpha": cfg.w_alpha * (out["alpha"] - mask).pow(2).mean(),
-        "distortion": cfg.w_distortion * out["distortion"].mean(),
+        "distortion": w_dist * out["distortion"].mean(),
+        "binary": w_bin * binary(out["opacity"]),
         "sparsity": cfg.w_sparsity * out["opacity"].mean() if out["opacity"].numel() else zero,
         "occlusion": cfg.w_occlusion * (out["opacity"] * out["occluded"]).mean() if out["opacity"].numel() else zero,
         "deform": cfg.w_deform * out["offset"].pow(2).sum(-1).mean() if out["offset"].numel() else zero,
@@ -204,7 +213,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
         out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[vids.to(views.times.device)], cfg.samples,
                           generator=gen)
-        terms = losses(model, out, rgb, mask, cfg)
+        terms = losses(model, out, rgb, mask, cfg, frac)
         opt.zero_grad(set_to_none=True)
         terms["total"].backward()
         opt.step()
