@@ -44,7 +44,9 @@ def test_b0_removes_the_velocity_inputs():
         st2 = _moving_state(sim)
         st2.hist = st2.hist + 1.0
         st2.u = st2.u + 1.0
-        assert (not torch.allclose(_accel(sim, st), _accel(sim, st2))) == depends
+        # the integrated pin-damper damps the state's velocity whatever tau_v: compare the network's part
+        net, net2 = (_accel(sim, s) - sim._pin_damper(s).detach() for s in (st, st2))
+        assert (not torch.allclose(net, net2, atol=1e-5)) == depends
     assert off.core.node_encoder[0].in_features == on.core.node_encoder[0].in_features - 9
 
 
