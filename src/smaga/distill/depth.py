@@ -1,12 +1,16 @@
-"""Where the 4D NeRF's training rays terminate, in canonical space: the surface the images actually saw.
+"""Where the 4D NeRF's training rays terminate: the surface the images actually saw, per view and in canonical space.
 
 Each training ray's median-weight sample (half of its alpha in front of it) is its termination point; its
 canonical position (skeleton warp + learned residual, the very map the NeRF was trained through) is kept for
 rays whose alpha exceeds one half. Thresholded voxels far from every such point are matter no training view
-ever stopped at: floaters in the loose hull, the inside of a fuzzy solid. See docs/pgi.md ("Distillation").
+ever stopped at: floaters in the loose hull, the inside of a fuzzy solid. The same rays' camera depths are the
+per-view depth maps that free-space carving (smaga.distill.carve) tests voxels against. See docs/pgi.md
+("Distillation").
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -18,6 +22,25 @@ from smaga.nerf4d.train import Views, gather_rays, load_views, view_ranges
 from smaga.nerf4d.warp import SkeletonWarp
 
 
+@dataclass
+class RayDepths:
+    """The training rays of K views, rendered once.
+
+    points: [P, 3] canonical termination points of the rays with alpha > 0.5.
+    depth: [K, H*W] camera depth of each pixel's termination point; +inf where the ray did not terminate
+        (alpha <= 0.5, or a pixel the hull does not cover, which the NeRF renders empty by construction).
+    near, far: [K, H*W] the hull's depth range per pixel (near > far where the hull is absent).
+    views: the K (camera, time) views; warp: the skeleton warp the NeRF was trained through.
+    """
+
+    points: np.ndarray
+    depth: torch.Tensor
+    near: torch.Tensor
+    far: torch.Tensor
+    views: Views
+    warp: SkeletonWarp
+
+
 def warp_of(subject: PreparedSubject, meta: dict) -> SkeletonWarp:
     """The skeleton warp a 4D NeRF checkpoint was trained with (its provenance `meta`)."""
     skirt = meta.get("skin_skirt", (0.0, 0.0))
@@ -25,10 +48,16 @@ def warp_of(subject: PreparedSubject, meta: dict) -> SkeletonWarp:
                         (float(skirt[0]), float(skirt[1])))
 
 
+def select_views(allv: Views, used: list[int]) -> Views:
+    """The sub-list `used` of a Views (indices into it)."""
+    return Views([allv.cams[v] for v in used], allv.times[used], allv.rgb[used], allv.mask[used],
+                 allv.origins[used], allv.dirs[used])
+
+
 @torch.no_grad()
-def termination_points(model: NeRF4D, subject: PreparedSubject, meta: dict, hull: Grid, hull_occ: torch.Tensor,
-                       views_used: torch.Tensor, samples: int, chunk: int = 16384) -> np.ndarray:
-    """Canonical termination points [P, 3] of every hull-covered pixel with alpha > 0.5 in the given views.
+def ray_depths(model: NeRF4D, subject: PreparedSubject, meta: dict, hull: Grid, hull_occ: torch.Tensor,
+               views_used: torch.Tensor, samples: int, chunk: int = 16384) -> RayDepths:
+    """Render every hull-covered pixel of the given training views: termination points and depth maps.
 
     Args:
         views_used: [K] indices into the checkpoint's (camera, frame) training views.
@@ -36,11 +65,9 @@ def termination_points(model: NeRF4D, subject: PreparedSubject, meta: dict, hull
     """
     assert views_used.ndim == 1, f"views_used {tuple(views_used.shape)} != [K]"
     warp = warp_of(subject, meta)
-    allv = load_views(subject, warp, list(meta["cameras"]))
-    sel = views_used.tolist()
-    views = Views([allv.cams[v] for v in sel], allv.times[sel], allv.rgb[sel], allv.mask[sel], allv.origins[sel],
-                  allv.dirs[sel])
+    views = select_views(load_views(subject, warp, list(meta["cameras"])), views_used.tolist())
     near, far = view_ranges(warp, views, hull, hull_occ)
+    depth = torch.full(near.shape, float("inf"))
     out = []
     for v in range(len(views)):
         pix = torch.nonzero(near[v] < far[v]).flatten()
@@ -49,5 +76,14 @@ def termination_points(model: NeRF4D, subject: PreparedSubject, meta: dict, hull
             o, d, n, f, _, _ = gather_rays(views, torch.tensor([v]), p, near, far)
             r = render_rays(model, warp, hull, hull_occ, o, d, n, f, views.times[v : v + 1], samples,
                             with_colour=False, with_surface=True)
-            out.append(r["surface"][0][r["alpha"][0] > 0.5])
-    return torch.cat(out).numpy() if out else np.zeros((0, 3), np.float32)
+            hit = r["alpha"][0] > 0.5
+            out.append(r["surface"][0][hit])
+            depth[v, p[0][hit]] = r["depth"][0][hit]
+    points = torch.cat(out).numpy() if out else np.zeros((0, 3), np.float32)
+    return RayDepths(points=points, depth=depth, near=near, far=far, views=views, warp=warp)
+
+
+def termination_points(model: NeRF4D, subject: PreparedSubject, meta: dict, hull: Grid, hull_occ: torch.Tensor,
+                       views_used: torch.Tensor, samples: int, chunk: int = 16384) -> np.ndarray:
+    """Canonical termination points [P, 3] of every hull-covered pixel with alpha > 0.5 in the given views."""
+    return ray_depths(model, subject, meta, hull, hull_occ, views_used, samples, chunk).points

@@ -18,7 +18,8 @@ from scipy.spatial import cKDTree
 
 from smaga.config import SmagaConfig
 from smaga.distill.config import DistillConfig
-from smaga.distill.depth import termination_points
+from smaga.distill.carve import carve_votes, carved
+from smaga.distill.depth import RayDepths, ray_depths
 from smaga.distill.grid import (
     cluster_means,
     frame_samples,
@@ -41,12 +42,21 @@ _SURFACE_SAMPLES = 200_000  # per mesh, for distances to the ground-truth surfac
 _SH_C0 = 0.28209479177387814  # degree-0 real spherical harmonic: rgb = 0.5 + C0 * f_dc
 
 
+def near_surface(x: np.ndarray, surface: np.ndarray, band: float) -> np.ndarray:
+    """[N] bool: points [N, 3] within `band` metres of a termination point [P, 3]."""
+    if len(surface) == 0:
+        return np.zeros(len(x), bool)
+    dist, _ = cKDTree(surface).query(x, k=1, distance_upper_bound=band * 1.0001)
+    return dist <= band
+
+
 def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig,
-                      device: str = "cpu", surface: np.ndarray | None = None) -> dict[str, np.ndarray]:
+                      device: str = "cpu", rays: RayDepths | None = None) -> dict[str, np.ndarray]:
     """Canonical Gaussians of a trained model: means [K, 3], rgb [K, 3], scale [K] (isotropic, metres).
 
-    surface: canonical termination points [P, 3] of the training rays; with c.surface_band > 0, thresholded
-    voxels farther than the band from all of them are dropped.
+    rays: the training rays' termination points and depth maps; with c.surface_band > 0, thresholded voxels
+    farther than the band from all the points are dropped, and with c.carve_margin > 0 those that enough views
+    see through (smaga.distill.carve).
     """
     hi = hull.lo + np.asarray(hull.shape) * hull.voxel
     grid = Grid.around(hull.lo, hi, c.grid_resolution)
@@ -57,17 +67,20 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     model = model.to(device)
     density[inside] = time_averaged_density(model, x[inside].to(device), times).cpu()
     keep = threshold_shell(density.reshape(grid.shape).numpy(), c.threshold, c.shell / grid.voxel).reshape(-1)
-    if surface is not None and c.surface_band > 0 and keep.any():
-        near_surface = np.zeros_like(keep)
-        if len(surface):
-            dist, _ = cKDTree(surface).query(x[keep].numpy(), k=1, distance_upper_bound=c.surface_band * 1.0001)
-            near_surface[np.flatnonzero(keep)] = dist <= c.surface_band
-        keep &= near_surface
+    if rays is not None and c.surface_band > 0 and keep.any():
+        keep[np.flatnonzero(keep)] = near_surface(x[keep].numpy(), rays.points, c.surface_band)
+    n_carved = 0
+    if rays is not None and c.carve_margin > 0 and keep.any():
+        free, surface = carve_votes(model.cpu(), rays, hull, hull_occ, grid, c.carve_margin)
+        drop = keep & carved(free, surface, c.carve_fraction).numpy()
+        keep &= ~drop
+        n_carved = int(drop.sum())
+        model = model.to(device)
     if not keep.any():
         raise SmagaError(
             f"distill: no voxel has time-averaged density above {c.threshold}/m (max {float(density.max()):.1f}/m)"
-            f" within {c.surface_band} m of a ray's termination point; lower distill.threshold, widen "
-            "distill.surface_band or train the 4D NeRF longer"
+            f" within {c.surface_band} m of a ray's termination point and not carved ({n_carved} carved); lower "
+            "distill.threshold, widen distill.surface_band, raise distill.carve_fraction or train the 4D NeRF longer"
         )
     pts, w = x[keep], density[keep]
     with torch.no_grad():  # colour of the canonical frame (view 0): the pose the Gaussians are placed in
@@ -76,7 +89,8 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     wn = w.numpy().astype(np.float64)
     means = cluster_means(pts.numpy().astype(np.float64), labels, wn)
     colours = cluster_means(rgb.numpy().astype(np.float64), labels, wn)
-    return {"means": means, "rgb": colours, "scale": knn_scale(means), "voxels": np.asarray(int(keep.sum()))}
+    return {"means": means, "rgb": colours, "scale": knn_scale(means), "voxels": np.asarray(int(keep.sum())),
+            "carved": np.asarray(n_carved)}
 
 
 def template_gaussians(subject: PreparedSubject, frame: int, c: DistillConfig, seed: int) -> dict[str, np.ndarray]:
@@ -129,11 +143,11 @@ def run(cfg: SmagaConfig) -> None:
     model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     frame = int(meta["frames"][0])  # the canonical frame: the first training frame
-    surface = None
-    if c.surface_band > 0:
+    rays = None
+    if c.surface_band > 0 or c.carve_margin > 0:
         views = frame_samples(len(meta["frames"]) * len(meta["cameras"]), c.surface_frames)
-        surface = termination_points(model, subject, meta, hull, hull_occ, views, c.surface_samples)
-    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, surface)
+        rays = ray_depths(model, subject, meta, hull, hull_occ, views, c.surface_samples)
+    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays)
     has_gt = subject.has_gt()
     template = template_gaussians(subject, frame, c, cfg.seed) if has_gt else None
     out = cfg.paths.canonical(subject.name)
@@ -142,7 +156,8 @@ def run(cfg: SmagaConfig) -> None:
         write_gaussians(tmp / "gaussians.ply", pgi, c.opacity)
         if template is not None:
             write_gaussians(tmp / "template.ply", template, c.opacity)
-        summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]), "canonical_frame": frame}
+        summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]),
+                   "carved_voxels": int(pgi["carved"]), "canonical_frame": frame}
         if template is not None:
             summary |= pgi_metrics(subject, frame, pgi["means"], template["means"], c.eval_radius, cfg.seed)
             summary |= {"silhouette_iou": _nerf_iou(nerf_dir), "radius": c.eval_radius,

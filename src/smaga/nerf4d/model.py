@@ -100,7 +100,8 @@ def render_rays(
         near, far: [V, R] depth range (from the hull); views: [V] view indices.
         generator: stratified jitter of the samples when given (training), mid-points otherwise.
         with_surface: also return `surface` [V, R, 3], the canonical position (x_sk + offset) of each ray's
-            median-weight sample (where half of the ray's alpha has accumulated: its termination point).
+            median-weight sample (where half of the ray's alpha has accumulated: its termination point), and
+            `depth` [V, R], that sample's camera depth.
 
     Returns:
         rgb [V, R, 3], alpha [V, R], distortion [V, R] (metres), and over the evaluated (in-hull) samples: opacity [m], occluded [m]
@@ -143,6 +144,7 @@ def render_rays(
         median = (cum < 0.5 * out["alpha"][..., None]).sum(-1).clamp(max=S - 1)  # [V, R]
         xc_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), xk + off)
         out["surface"] = torch.gather(xc_full, 2, median[..., None, None].expand(V, R, 1, 3))[:, :, 0]
+        out["depth"] = torch.gather(s, 2, median[..., None])[..., 0]
     if with_colour:
         rgb_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), rgb)
         out["rgb"] = (weights[..., None] * rgb_full).sum(-2)
