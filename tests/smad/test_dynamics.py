@@ -132,6 +132,26 @@ def test_constant_network_bias_settles_on_the_pin_or_drifts_without_it(pin_dampe
         torch.testing.assert_close(r, (b * t * (t + 1 / 30.0) / 2).expand_as(r), rtol=1e-3, atol=1e-6)  # float32 sum
 
 
+@pytest.mark.parametrize("prior_forces", [True, False])
+def test_prior_forces_lag_a_carried_node_behind_an_accelerating_root(prior_forces):
+    """A zero network on a skeleton translating with constant acceleration a: with the integrated prior's inertia a
+    node of mobility m settles at r = -m a / k_pin (closed form: a damped oscillator under a constant force; the
+    graph moves rigidly, so the edge springs stay slack); with only the pin-damper it stays on the driving motion."""
+    cfg = small_config(prior_forces=prior_forces, mobility_init=0.5, adaptive_stiffness=False, max_residual=1e4)
+    sim = make_sim(cfg)
+    a, fps, T = np.array([0.8, -0.3, 0.5]), 30.0, 260
+    t = np.arange(T)[:, None] / fps
+    drv = make_driving(PARENTS, REST_JOINTS, np.zeros((T, 3, 3)), 0.5 * a * t**2, fps)
+    with torch.no_grad():
+        ro = rollout(sim, drv, sim.initial_state(0), 240, include_start=True)  # ends before the clamped last frame
+    expected = -0.5 * torch.as_tensor(a, dtype=torch.float32) / sim.log_k_pin.exp() if prior_forces else torch.zeros(3)
+    torch.testing.assert_close(ro.state.r, expected.expand_as(ro.state.r), rtol=2e-3, atol=1e-5)
+    with torch.no_grad():  # integrated: the prior itself (L_fd = 0); not integrated: the pin-damper at rest (0)
+        ev = sim.evaluate(drv, ro.state)
+        target = sim.fd_target(ro.state, ev) if prior_forces else torch.zeros_like(ev.accel)
+        torch.testing.assert_close(ev.accel, target, rtol=0, atol=1e-5)
+
+
 def test_random_walk_noise_variance():
     n = random_walk_noise((20000, 4, 3), 0.5, torch.Generator().manual_seed(0))
     var = n.var(dim=(0, 2))

@@ -151,3 +151,17 @@ def test_gaussian_learning_rates_and_mobility_are_read(ball_root):
     gate = _trainer(_cfg(ball_root, "smad.mobility_init=0.3")).sim.mobility()
     assert gate.shape == (len(gate), 1) and torch.allclose(gate, torch.full_like(gate, 0.3))
     assert _trainer(_cfg(ball_root, "smad.mobility=false")).sim.mobility() is None
+
+
+def test_dynamics_parameters_decay_over_the_dynamics_phase_only(ball_root):
+    """Networks, codes and the physics group start the rollout windows at their full learning rate (on the whole
+    run's schedule they would start it at lr_decay^warmup); the node Gaussians decay over every iteration."""
+    cfg = _cfg(ball_root, "smad.train.warmup=0.5", "smad.train.lr_physics=0.07", "smad.train.lr_decay=0.01")
+    tr = _trainer(cfg)
+    fit(tr, ball_root / "s.pt", None, stop_after=tr.warmup, progress=False)
+    by_first = {id(g["params"][0]): g["lr"] for g in tr.optim.param_groups}
+    assert by_first[id(tr.sim.mobility_logit)] == pytest.approx(0.07)
+    assert by_first[id(tr.sim.log_k_pin)] == pytest.approx(0.07)
+    assert by_first[id(tr.sim.codes)] == pytest.approx(cfg.smad.train.lr_appearance)
+    assert by_first[id(tr.sim.network_parameters()[0])] == pytest.approx(cfg.smad.train.lr)
+    assert by_first[id(tr.sim.base_dc)] == pytest.approx(cfg.smad.train.lr_colour * 0.01**0.5)

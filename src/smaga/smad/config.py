@@ -48,7 +48,8 @@ class TrainConfig:
     window_end: int = 8  # ... growing linearly to this length
     window_ramp: float = 0.3  # fraction of the dynamics iterations (after warm-up) over which the window grows
     lr: float = 1e-3  # Adam learning rate of the networks
-    lr_appearance: float = 5e-3  # Adam learning rate of latent codes, skinning logits, mobility, physics params
+    lr_appearance: float = 5e-3  # Adam learning rate of latent codes and skinning logits
+    lr_physics: float = 5e-3  # Adam learning rate of the mobility logits and the prior's log stiffness / damping
     lr_colour: float = 2.5e-3  # Adam learning rates of the node Gaussians (smad.learn_gaussians; 3DGS values)
     lr_opacity: float = 0.05
     lr_scale: float = 5e-3
@@ -76,6 +77,7 @@ class SmadConfig:
     learn_gaussians: bool = True  # optimise the node Gaussians' colour, opacity, scale, rotation (as 3DGS does)
     learn_positions: bool = True  # optimise the nodes' canonical positions too (3DGS means; PGI's are coarse)
     pin_damper: bool = True  # integrate A1's pin spring and damper (-k_pin r - gamma v); the network adds the rest
+    prior_forces: bool = False  # integrate the rest of A1's prior too (inertia, edge springs; gated by mobility)
     mobility: bool = True  # per-node learned gate m_i in (0, 1) on the residual acceleration (and on the prior)
     mobility_init: float = 0.1  # initial m_i of every node
     integrator: str = "semi_implicit"  # semi_implicit (v then x, symplectic) | explicit (x with old v)

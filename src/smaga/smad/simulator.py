@@ -87,6 +87,9 @@ def check_config(cfg: SmadConfig) -> None:
         raise SmagaError(f"smad.edge_features: only the gnn deformer passes messages (deformer={cfg.deformer})")
     if cfg.pin_damper and not cfg.physics_reg:
         raise SmagaError("smad.pin_damper: integrates A1's pin spring and damper, needs smad.physics_reg")
+    if cfg.prior_forces and not cfg.pin_damper:
+        raise SmagaError("smad.prior_forces: integrates the rest of A1's prior on top of the pin-damper, "
+                         "needs smad.pin_damper")
     if cfg.deformer == "none" and (cfg.physics_reg or cfg.tau_v):
         raise SmagaError("smad.deformer=none (C0) has no dynamics: set physics_reg=false and tau_v=0")
     if cfg.max_residual <= 0:
@@ -171,10 +174,16 @@ class Smad(nn.Module):
     def network_parameters(self) -> list[nn.Parameter]:
         return list(self.core.parameters()) + list(self.pose_embed.parameters()) + list(self.appearance.parameters())
 
-    def per_node_parameters(self) -> list[nn.Parameter]:
-        """Codes, skinning logits, mobility and physics parameters (their own learning rate)."""
-        return [p for p in (self.codes, self.skin_logits, self.mobility_logit, self.log_k_pin, self.log_gamma,
-                            self.log_k_edge) if p is not None]
+    def code_parameters(self) -> list[nn.Parameter]:
+        """The latent codes z_i (read by U_psi only, so trained in the dynamics phase only)."""
+        return [] if self.codes is None else [self.codes]
+
+    def skinning_parameters(self) -> list[nn.Parameter]:
+        return [] if self.skin_logits is None else [self.skin_logits]
+
+    def physics_parameters(self) -> list[nn.Parameter]:
+        """Mobility logits and the prior's log stiffness and damping (dynamics phase only)."""
+        return [p for p in (self.mobility_logit, self.log_k_pin, self.log_gamma, self.log_k_edge) if p is not None]
 
     def gaussian_parameters(self) -> dict[str, list[nn.Parameter]]:
         """The node Gaussians' colour, opacity, scale, rotation and position by learning-rate group (only the
@@ -234,11 +243,14 @@ class Smad(nn.Module):
         gate = self.mobility()
         if gate is not None:  # rigidly carried parts learn m_i -> 0 and stay on the driving motion
             accel = gate * accel
+        ev = Evaluation(accel=accel, h=h, y=y, a_drv=a_drv)
+        if self.cfg.prior_forces:  # a node of mobility m_i feels that fraction of the carried frame's inertia
+            ev.accel = ev.accel + self._gated(self._free_forces(ev))
         if self.cfg.pin_damper:  # the spring-damper is integrated, not only a regulariser's target
-            accel = accel + self._pin_damper(state)
+            ev.accel = ev.accel + self._pin_damper(state)
         if self.cfg.deformer == "none":
-            accel = torch.zeros_like(accel)
-        return Evaluation(accel=accel, h=h, y=y, a_drv=a_drv)
+            ev.accel = torch.zeros_like(accel)
+        return ev
 
     def _edge_features(self, y: Tensor, r: Tensor) -> Tensor:
         """[E, 8 (+1)]: displacement, length, strain, residual difference (all / edge_scale) [, log k_ij]."""
@@ -269,23 +281,30 @@ class Smad(nn.Module):
     def fd_target(self, state: State, ev: Evaluation) -> Tensor:
         """Acceleration [M, 3] of the mass-spring-damper prior (A1/A2) at a state, root frame.
 
-        a_i = -a_drv_i - k_pin_i r_i - gamma_i v_i + sum_j A_ij k_ij (|d_ij| - L_ij) d_ij / |d_ij|:
+        a_i = -a_drv_i - k_pin_i r_i - gamma_i v_i + sum_j A_ij k_ij f(|d_ij| - L_ij) d_ij / |d_ij|:
         inertia of the carried frame, a pin spring to the driving position (rigid parts learn a stiff pin),
-        damping of the finite-difference velocity, and edge springs toward the rest lengths.
+        damping of the finite-difference velocity, and edge springs toward the rest lengths (f: the force of
+        L_iso's saturated energy, `_spring_extension`).
         """
         assert self.log_k_pin is not None, "fd_target needs smad.physics_reg"
+        # a node of mobility m_i is a fraction m_i free mass: the prior of a fully free node, gated like the network
+        if self.cfg.pin_damper:  # the pin-damper is integrated as it is (evaluate), the gate acts on the rest
+            return self._gated(self._free_forces(ev)) + self._pin_damper(state)
+        return self._gated(self._free_forces(ev) + self._pin_damper(state))
+
+    def _gated(self, a: Tensor) -> Tensor:
+        gate = self.mobility()
+        return a if gate is None else gate * a
+
+    def _free_forces(self, ev: Evaluation) -> Tensor:
+        """[M, 3] -a_drv_i + sum_j A_ij k_ij f(|d_ij| - L_ij) d_ij / |d_ij|: the inertia of the carried frame and
+        the edge springs, what a free node of the prior feels besides its pin and damper."""
         d = ev.y[self.senders] - ev.y[self.receivers]
         length = d.norm(dim=-1, keepdim=True).clamp_min(1e-9)
         k_e = self.log_k_edge.exp()[:, None]
         f = self.adjacency[:, None] * k_e * self._spring_extension(length) * d / length
         springs = torch.zeros_like(ev.y).index_add_(0, self.receivers, f)
-        free = -ev.a_drv + springs
-        gate = self.mobility()
-        # a node of mobility m_i is a fraction m_i free mass: the prior of a fully free node, gated like the network
-        if self.cfg.pin_damper:  # the pin-damper is integrated as it is (evaluate), the gate acts on the rest
-            return (free if gate is None else gate * free) + self._pin_damper(state)
-        a = free + self._pin_damper(state)
-        return a if gate is None else gate * a
+        return -ev.a_drv + springs
 
     def _pin_damper(self, state: State) -> Tensor:
         """[M, 3] -k_pin_i r_i - gamma_i v_i: the pull of the pin spring back to the driving position, and damping."""

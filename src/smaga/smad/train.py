@@ -66,14 +66,20 @@ class Trainer:
         gauss = sim.gaussian_parameters()
         lrs = {"colour": t.lr_colour, "opacity": t.lr_opacity, "scale": t.lr_scale, "rotation": t.lr_rotation,
                "position": t.lr_position}
-        groups = [{"params": sim.network_parameters(), "lr": t.lr},
-                  {"params": sim.per_node_parameters(), "lr": t.lr_appearance}]
+        # what gets gradient in the dynamics phase only (networks, codes, mobility, prior) decays over that phase:
+        # on the whole run's schedule it would start it at lr_decay^warmup (11 % at 95 % warm-up) and hardly move
+        dynamic = [{"params": sim.network_parameters(), "lr": t.lr},
+                   {"params": sim.code_parameters(), "lr": t.lr_appearance},
+                   {"params": sim.physics_parameters(), "lr": t.lr_physics}]
+        groups = [{"params": sim.skinning_parameters(), "lr": t.lr_appearance}]
         groups += [{"params": gauss[k], "lr": lrs[k]} for k in lrs if k in gauss]
+        groups = [g for g in dynamic + groups if g["params"]]
+        n_dynamic = sum(1 for g in dynamic if g["params"])
         self.optim = torch.optim.Adam(groups)
-        # the networks train in the dynamics phase only, so their schedule spans it; everything else spans all
-        net = _schedule(t.lr_decay, self.warmup, t.iterations)
+        dyn = _schedule(t.lr_decay, self.warmup, t.iterations)
         rest = _schedule(t.lr_decay, 0, t.iterations)
-        self.sched = torch.optim.lr_scheduler.LambdaLR(self.optim, [net] + [rest] * (len(groups) - 1))
+        lambdas = [dyn] * n_dynamic + [rest] * (len(groups) - n_dynamic)
+        self.sched = torch.optim.lr_scheduler.LambdaLR(self.optim, lambdas)
         self.gen = torch.Generator().manual_seed(seed + 1)
         self.cursors: list[State] = [sim.initial_state(0) for _ in clips]
         self.iteration = 0
