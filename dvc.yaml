@@ -114,6 +114,7 @@ stages:
       cmd: smaga evaluate --params params.yaml "evaluate.methods=[${item}]"
       deps:
         - src/smaga/evaluate
+        - src/smaga/synth/raster.py
         - src/smaga/io
         - ${paths.root}/data/prepared/${subject.name}
         - ${paths.root}/data/renders/${subject.name}/${item}

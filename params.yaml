@@ -210,6 +210,7 @@ smad:
   learn_gaussians: true
   learn_positions: true
   pin_damper: true
+  prior_forces: false
   mobility: true
   mobility_init: 0.1
   integrator: semi_implicit
@@ -238,6 +239,7 @@ smad:
     window_ramp: 0.3
     lr: 0.001
     lr_appearance: 0.005
+    lr_physics: 0.05
     lr_colour: 0.0025
     lr_opacity: 0.05
     lr_scale: 0.005

@@ -40,7 +40,7 @@ train:
   window_ramp: 0.3
   lr: 0.001
   lr_appearance: 0.005
-  lr_physics: 0.005
+  lr_physics: 0.05
   lr_colour: 0.0025
   lr_opacity: 0.05
   lr_scale: 0.005

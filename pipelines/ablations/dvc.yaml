@@ -17,6 +17,7 @@ stages:
         - src/smaga/graph
         - src/smaga/smad
         - src/smaga/evaluate
+        - src/smaga/synth/raster.py
         - src/smaga/render
         - src/smaga/body
         - src/smaga/io

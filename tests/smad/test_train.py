@@ -159,9 +159,9 @@ def test_dynamics_parameters_decay_over_the_dynamics_phase_only(ball_root):
     cfg = _cfg(ball_root, "smad.train.warmup=0.5", "smad.train.lr_physics=0.07", "smad.train.lr_decay=0.01")
     tr = _trainer(cfg)
     fit(tr, ball_root / "s.pt", None, stop_after=tr.warmup, progress=False)
-    by_first = {id(g["params"][0]): g["lr"] for g in tr.optim.param_groups}
-    assert by_first[id(tr.sim.mobility_logit)] == pytest.approx(0.07)
-    assert by_first[id(tr.sim.log_k_pin)] == pytest.approx(0.07)
-    assert by_first[id(tr.sim.codes)] == pytest.approx(cfg.smad.train.lr_appearance)
-    assert by_first[id(tr.sim.network_parameters()[0])] == pytest.approx(cfg.smad.train.lr)
-    assert by_first[id(tr.sim.base_dc)] == pytest.approx(cfg.smad.train.lr_colour * 0.01**0.5)
+    lr_of = {id(p): g["lr"] for g in tr.optim.param_groups for p in g["params"]}
+    assert lr_of[id(tr.sim.mobility_logit)] == pytest.approx(0.07)
+    assert lr_of[id(tr.sim.log_k_pin)] == pytest.approx(0.07)
+    assert lr_of[id(tr.sim.codes)] == pytest.approx(cfg.smad.train.lr_appearance)
+    assert lr_of[id(tr.sim.network_parameters()[0])] == pytest.approx(cfg.smad.train.lr)
+    assert lr_of[id(tr.sim.base_dc)] == pytest.approx(cfg.smad.train.lr_colour * 0.01**0.5)

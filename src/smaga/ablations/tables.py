@@ -30,7 +30,8 @@ from smaga.report import paper
 
 MLP_ROW = "MLP"
 # (metrics JSON key, column label); LPIPS appears only where the real network ran (see docs/evaluation.md)
-METRICS = [("psnr", "PSNR"), ("ssim", "SSIM"), ("lpips", "LPIPS"), ("lpips_proxy", "LPIPS proxy"),
+METRICS = [("psnr", "PSNR"), ("psnr_garment", "PSNR garment"), ("ssim", "SSIM"), ("lpips", "LPIPS"),
+           ("lpips_proxy", "LPIPS proxy"),
            ("motion_error", "motion error"), ("motion_spikes", "motion spikes")]
 EXTRAPOLATION_SPLITS = ("train", "test_pose", "ood")
 REQUIRED = ("A0", "A1", "A2", "A3", FULL_ROW, "B0", "C0", MLP_ROW)

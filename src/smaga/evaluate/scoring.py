@@ -9,11 +9,12 @@ import numpy as np
 from smaga.errors import SmagaError
 from smaga.evaluate import geometry, image_metrics, motion
 from smaga.evaluate.config import EvaluateConfig
+from smaga.evaluate.garment_region import GarmentRegions
 from smaga.evaluate.real_lpips import Metric
 from smaga.evaluate.renders import MethodRenders
 from smaga.io.subject import PreparedSubject, Split
 
-IMAGE_METRICS = ("psnr", "ssim", "lpips_proxy", "lpips")
+IMAGE_METRICS = ("psnr", "psnr_garment", "ssim", "lpips_proxy", "lpips")
 
 
 @dataclass
@@ -50,6 +51,9 @@ def score_images(subject: PreparedSubject, renders: MethodRenders, name: str, sp
                  lpips: Metric | None) -> list[dict]:
     """One row per (camera, frame): image metrics and the motion error (NaN on a sequence's first frame)."""
     rows = []
+    regions = GarmentRegions.of(subject) if subject.has_gt() else None
+    if regions is not None and regions.n_garment_faces == 0:  # no garment mesh: no psnr_garment column
+        regions = None
     for cam in split.cameras:
         box = crop_box(subject, split, cam, cfg)
         for seq in split.sequences:
@@ -64,6 +68,9 @@ def score_images(subject: PreparedSubject, renders: MethodRenders, name: str, sp
                 fg = gt_mask | image_metrics.coverage(pred)
                 row = {"split": name, "sequence": seq.name, "cam": cam, "t": t,
                        **_image_row(pred, gt, fg if cfg.mask_mode == "mask" else None, cfg, lpips)}
+                if regions is not None:  # NaN where no garment pixel is visible (the mean skips it)
+                    garment = regions.mask(cam, t)[box]
+                    row["psnr_garment"] = image_metrics.psnr(pred, gt, garment) if garment.any() else float("nan")
                 row["motion_error"] = float("nan")
                 if prev is not None:
                     pred_prev, gt_prev, fg_prev = prev
@@ -92,7 +99,7 @@ def summarise(scores: SplitScores, cfg: EvaluateConfig) -> dict[str, float]:
     """The `{metric: value}` of a split: image means, motion summary, 3D means (and garment p95)."""
     out: dict[str, float] = {"n_images": len(scores.frames)}
     for key in IMAGE_METRICS:
-        values = [r[key] for r in scores.frames if key in r]
+        values = [r[key] for r in scores.frames if key in r and not np.isnan(r[key])]
         if values:
             out[key] = float(np.mean(values))
     errors = np.array([r["motion_error"] for r in scores.frames if not np.isnan(r["motion_error"])])

@@ -25,6 +25,7 @@ from smaga.report.config import ReportConfig
 # (metrics JSON key, label, True when higher is better)
 METRICS = [
     ("psnr", "PSNR (dB)", True),
+    ("psnr_garment", "PSNR on the garment's pixels (dB)", True),
     ("ssim", "SSIM", True),
     ("lpips", "LPIPS", False),
     ("lpips_proxy", "LPIPS proxy", False),

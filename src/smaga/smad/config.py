@@ -49,7 +49,7 @@ class TrainConfig:
     window_ramp: float = 0.3  # fraction of the dynamics iterations (after warm-up) over which the window grows
     lr: float = 1e-3  # Adam learning rate of the networks
     lr_appearance: float = 5e-3  # Adam learning rate of latent codes and skinning logits
-    lr_physics: float = 5e-3  # Adam learning rate of the mobility logits and the prior's log stiffness / damping
+    lr_physics: float = 0.05  # Adam learning rate of the mobility logits and the prior's log stiffness / damping
     lr_colour: float = 2.5e-3  # Adam learning rates of the node Gaussians (smad.learn_gaussians; 3DGS values)
     lr_opacity: float = 0.05
     lr_scale: float = 5e-3
