@@ -41,6 +41,7 @@ stages:
       - src/smaga/distill
       - src/smaga/nerf4d
       - src/smaga/io
+      - src/smaga/synth/raster.py
       - ${paths.root}/data/prepared/${subject.name}
       - ${paths.root}/models/nerf4d/${subject.name}
     params:

@@ -69,6 +69,15 @@ def test_an_evaluation_setting_reruns_only_evaluation(tiny_repo):
     assert stages_ran(out) == {"evaluate@smad", "evaluate@lbs", "report"}, out[-2000:]
 
 
+def test_rerunning_prepare_on_the_same_settings_leaves_everything_after_it_cached(tiny_repo):
+    repo, env = tiny_repo
+    out = sh_ok([sys.executable, "-m", "dvc", "repro", "-f", "prepare"], repo, env)
+    assert stages_ran(out) == {"prepare"}, out[-2000:]
+    # byte-identical frames and meta.json (no timings in it): the same hash, so nothing downstream is stale
+    status = yaml.safe_load(sh_ok([sys.executable, "-m", "dvc", "status", "dvc.yaml", "--json"], repo, env)) or {}
+    assert status == {}, status
+
+
 def test_a_garment_change_reruns_the_subject(tiny_repo):
     repo, env = tiny_repo
     _edit_params(repo, lambda p: p["subject"]["garment"].update(length=float(p["subject"]["garment"]["length"]) * 0.9))

@@ -1,6 +1,7 @@
 """End to end on the spinning ball: `smaga nerf4d` then `smaga distill` at the tiny profile."""
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -54,6 +55,8 @@ def test_template_and_metrics(pgi_run):
         assert 0.0 <= m[key] <= 1.0, key
     assert m["precision_template"] == 1.0  # template points are ground-truth vertices
     assert m["coverage_gaussians"] > 0.5  # (the ball's ground truth is a sparse point cloud: precision is low)
+    # the ball has no faces to rasterise, so no ray has a ground-truth depth: counted as none, not as zeros
+    assert m["depth_rays"] == 0 and all(math.isnan(m[k]) for k in ("depth_within", "depth_median_error"))
 
 
 def test_distill_without_nerf4d_names_the_checkpoint(tmp_path):

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from smaga.errors import SmagaError
 from smaga.evaluate.garment_region import GarmentRegions
 from smaga.io.subject import Camera
 
@@ -43,3 +45,12 @@ def test_no_garment_mesh_gives_an_empty_region():
     body_v, body_f = _quad(-0.5, 0.5, -0.5, 0.5, 2.0)
     regions = GarmentRegions({"c": cam}, body_v[None], body_f, np.zeros((1, 0, 3)), np.zeros((0, 3), np.int64))
     assert not regions.mask("c", 0).any()
+
+
+def test_a_frame_beyond_the_ground_truth_names_the_file():
+    cam = _camera()
+    body_v, body_f = _quad(-0.5, 0.05, -0.5, 0.5, 2.0)
+    garment_v, garment_f = _quad(-0.3, 0.4, -0.2, 0.3, 3.0)
+    regions = GarmentRegions({"c": cam}, body_v[None], body_f, garment_v[None], garment_f)
+    with pytest.raises(SmagaError, match=r"gt/garment_vertices: frame 1 beyond the ground truth \(1 frames\)"):
+        regions.mask("c", 1)

@@ -82,8 +82,3 @@ def ray_depths(model: NeRF4D, subject: PreparedSubject, meta: dict, hull: Grid, 
     points = torch.cat(out).numpy() if out else np.zeros((0, 3), np.float32)
     return RayDepths(points=points, depth=depth, near=near, far=far, views=views, warp=warp)
 
-
-def termination_points(model: NeRF4D, subject: PreparedSubject, meta: dict, hull: Grid, hull_occ: torch.Tensor,
-                       views_used: torch.Tensor, samples: int, chunk: int = 16384) -> np.ndarray:
-    """Canonical termination points [P, 3] of every hull-covered pixel with alpha > 0.5 in the given views."""
-    return ray_depths(model, subject, meta, hull, hull_occ, views_used, samples, chunk).points

@@ -20,6 +20,7 @@ from smaga.config import SmagaConfig
 from smaga.distill.config import DistillConfig
 from smaga.distill.carve import carve_votes, carved
 from smaga.distill.depth import RayDepths, ray_depths
+from smaga.distill.depth_error import depth_metrics, signed_depth_errors
 from smaga.distill.grid import (
     cluster_means,
     frame_samples,
@@ -162,6 +163,11 @@ def run(cfg: SmagaConfig) -> None:
             summary |= pgi_metrics(subject, frame, pgi["means"], template["means"], c.eval_radius, cfg.seed)
             summary |= {"silhouette_iou": _nerf_iou(nerf_dir), "radius": c.eval_radius,
                         "n_template": len(template["means"])}
+            if rays is not None:  # where the NeRF's own surfaces lie along its training rays
+                errors, garment = signed_depth_errors(
+                    rays, list(meta["frames"]), subject.gt("body_vertices"), subject.gt("body_faces"),
+                    subject.gt("garment_vertices"), subject.gt("garment_faces"))
+                summary |= depth_metrics(errors, garment, c.eval_radius)
             (tmp / "pgi_metrics.json").write_text(json.dumps(summary, indent=1, allow_nan=True))
     parts = [f"{k} {v:.3f}" for k, v in summary.items() if isinstance(v, float) and math.isfinite(v)]
     print(f"distill: {subject.name}: {summary['n_gaussians']} Gaussians; " + ", ".join(parts))

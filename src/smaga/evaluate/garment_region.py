@@ -1,8 +1,8 @@
 """The garment's image region of a synthetic frame: the pixels where the ground-truth garment is visible.
 
 Secondary motion lives on the garment, a few percent of the pixels; PSNR over the whole frame dilutes it
-(on skirt_long's test_pose, default profile, the garment's pixels are 3 % of the image and carry about 80 % of
-the squared error of both SMAD and LBS). `psnr_garment` scores those pixels alone. Visibility comes from the
+(on skirt_long's test_pose, default profile, the visible garment covers 2.1 % of the pixels and carries 61 %
+(SMAD) and 67 % (LBS) of the squared error, docs/evaluation.md). `psnr_garment` scores those pixels alone. Visibility comes from the
 benchmark's own mesh rasterizer (z-buffer of body + garment at the camera's resolution), so body parts in
 front of the garment (an arm across a skirt) are not counted.
 """
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from smaga.errors import SmagaError
 from smaga.io.subject import Camera, PreparedSubject
 from smaga.synth.raster import rasterize
 
@@ -34,5 +35,7 @@ class GarmentRegions:
         c = self.cameras[cam]
         if self.n_garment_faces == 0:  # a subject without a garment mesh (the test ball): no garment pixel
             return np.zeros((c.height, c.width), bool)
+        if not 0 <= t < len(self.garment_v):
+            raise SmagaError(f"gt/garment_vertices: frame {t} beyond the ground truth ({len(self.garment_v)} frames)")
         vertices = np.concatenate([self.body_v[t], self.garment_v[t]])
         return rasterize(vertices, self.faces, c).face_id >= self.n_body_faces

@@ -7,6 +7,7 @@ split from its cameras.
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import asdict
 
@@ -99,6 +100,9 @@ def run(cfg: SmagaConfig) -> None:
             "generator": "smaga synth", "subject": asdict(subject), "synth": asdict(sc), "seed": cfg.seed,
             "sequences": [summary(s) for s in seqs], "body_vertices": int(body_v.shape[1]),
             "garment_vertices": int(garment_v.shape[1]), "frames": int(len(body_v)),
-            "seconds": {"simulate": round(sim_s, 2), "total": round(time.perf_counter() - start, 2)},
         })
         w.close()
+    # timings go to the log, not meta.json: a file of the output that changes on every run would give the
+    # prepared folder a new DVC hash and rerun every stage after it on identical frames
+    print(f"synth: {subject.name}: {len(body_v)} frames, simulated in {sim_s:.1f} s, "
+          f"{time.perf_counter() - start:.1f} s in all", file=sys.stderr)
