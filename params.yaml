@@ -127,7 +127,7 @@ nerf4d:
   w_tv: 0.0005
   w_time_smooth: 0.001
   w_time_l1: 0.0005
-  w_deform: 0.01
+  w_deform: 10.0
   w_deform_tv: 1.0
   w_deform_time: 1.0
   iou_stride: 1
@@ -141,7 +141,7 @@ distill:
   surface_frames: 32
   surface_samples: 48
   carve_margin: 0.03
-  carve_fraction: 0.2
+  carve_fraction: 0.5
   n_gaussians: 20000
   template_gaussians: 20000
   opacity: 0.1

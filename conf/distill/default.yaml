@@ -7,7 +7,7 @@ surface_band: 0.03
 surface_frames: 32
 surface_samples: 48
 carve_margin: 0.03
-carve_fraction: 0.2
+carve_fraction: 0.5
 n_gaussians: 20000
 template_gaussians: 20000
 opacity: 0.1

@@ -23,7 +23,7 @@ class DistillConfig:
     # that observe them (pass through or stop within the margin); carve_margin <= 0 disables. On skirt_long
     # 3 cm / 0.2 raised precision 0.490 -> 0.550 at coverage 0.881 -> 0.886 (docs/pgi.md, "Free-space carving")
     carve_margin: float = 0.03
-    carve_fraction: float = 0.2
+    carve_fraction: float = 0.5
     n_gaussians: int = 20000  # at most this many canonical Gaussians (voxel-grid clustering)
     template_gaussians: int = 20000  # Gaussians sampled on the body surface for template.ply
     opacity: float = 0.1  # initial opacity of every Gaussian (3DGS's usual start)

@@ -59,7 +59,7 @@ class NeRF4DConfig:
     w_tv: float = 0.0005  # total variation of the spatial planes
     w_time_smooth: float = 0.001  # second difference along time of the space-time planes
     w_time_l1: float = 0.0005  # space-time planes of the density toward 1 (a static density unless needed)
-    w_deform: float = 0.01  # squared residual offset (metres^2): the skeleton explains what it can
+    w_deform: float = 10.0  # squared residual offset (m^2): strong, or the residual bends the body (docs/pgi.md)
     w_deform_tv: float = 1.0  # spatial smoothness of the offsets: a garment moves as a sheet, not as dust
     w_deform_time: float = 1.0  # second difference of the offsets along time: no jerks between frames
     # evaluation and logging
