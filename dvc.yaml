@@ -42,6 +42,7 @@ stages:
       - src/smaga/nerf4d
       - src/smaga/io
       - src/smaga/synth/raster.py
+      - src/smaga/synth/clothed.py
       - ${paths.root}/data/prepared/${subject.name}
       - ${paths.root}/models/nerf4d/${subject.name}
     params:
@@ -116,6 +117,7 @@ stages:
       deps:
         - src/smaga/evaluate
         - src/smaga/synth/raster.py
+        - src/smaga/synth/clothed.py
         - src/smaga/io
         - ${paths.root}/data/prepared/${subject.name}
         - ${paths.root}/data/renders/${subject.name}/${item}

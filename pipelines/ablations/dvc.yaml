@@ -18,6 +18,7 @@ stages:
         - src/smaga/smad
         - src/smaga/evaluate
         - src/smaga/synth/raster.py
+        - src/smaga/synth/clothed.py
         - src/smaga/render
         - src/smaga/body
         - src/smaga/io

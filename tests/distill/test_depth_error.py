@@ -9,6 +9,7 @@ from smaga.distill.depth_error import depth_metrics, signed_depth_errors
 from smaga.errors import SmagaError
 from smaga.io.subject import Camera
 from smaga.nerf4d.train import Views, pixel_dirs
+from smaga.synth.clothed import ClothedScene
 
 SIZE, Z = 8, 2.0  # pixels; the ground-truth square's camera depth (metres)
 
@@ -33,7 +34,7 @@ def test_errors_are_signed_camera_depths_against_the_visible_surface():
     garment_v, garment_f = _quad(0.15, Z - 0.5)  # in front of the body, covering the centre pixels
     depth = torch.full((SIZE, SIZE), Z - 0.05)  # the NeRF stops 5 cm in front of the body
     depth[0, 0] = float("inf")  # a ray that never terminated is not scored
-    errors, garment = signed_depth_errors(_rays(depth), [0], body_v[None], body_f, garment_v[None], garment_f)
+    errors, garment = signed_depth_errors(_rays(depth), [0], ClothedScene(body_v[None], body_f, garment_v[None], garment_f))
     assert errors.size == SIZE * SIZE - 1
     # the garment square spans |x| < 0.15 at 1.5 m: pixel centres within 0.15 * 10 / 1.5 = 1 px of the centre
     assert garment.sum() == 4
@@ -51,7 +52,7 @@ def test_the_view_time_picks_the_ground_truth_frame():
     faces = _quad(10.0, Z)[1]
     depth = torch.full((SIZE, SIZE), Z + 1.0)
     empty_v, empty_f = np.zeros((2, 0, 3)), np.zeros((0, 3), np.int64)
-    errors, _ = signed_depth_errors(_rays(depth, time=0), [1, 0], body_v, faces, empty_v, empty_f)
+    errors, _ = signed_depth_errors(_rays(depth, time=0), [1, 0], ClothedScene(body_v, faces, empty_v, empty_f))
     np.testing.assert_allclose(errors, 0.0, atol=1e-6)  # time 0 is global frame 1 through `frames`
     with pytest.raises(SmagaError, match=r"gt/body_vertices: frame 5 beyond the ground truth \(2 frames\)"):
-        signed_depth_errors(_rays(depth, time=0), [5], body_v, faces, empty_v, empty_f)
+        signed_depth_errors(_rays(depth, time=0), [5], ClothedScene(body_v, faces, empty_v, empty_f))

@@ -52,5 +52,5 @@ def test_a_frame_beyond_the_ground_truth_names_the_file():
     body_v, body_f = _quad(-0.5, 0.05, -0.5, 0.5, 2.0)
     garment_v, garment_f = _quad(-0.3, 0.4, -0.2, 0.3, 3.0)
     regions = GarmentRegions({"c": cam}, body_v[None], body_f, garment_v[None], garment_f)
-    with pytest.raises(SmagaError, match=r"gt/garment_vertices: frame 1 beyond the ground truth \(1 frames\)"):
+    with pytest.raises(SmagaError, match=r"gt/body_vertices: frame 1 beyond the ground truth \(1 frames\)"):
         regions.mask("c", 1)

@@ -12,30 +12,23 @@ from __future__ import annotations
 import numpy as np
 
 from smaga.distill.depth import RayDepths
-from smaga.errors import SmagaError
-from smaga.synth.raster import rasterize
+from smaga.synth.clothed import ClothedScene
 
 
-def signed_depth_errors(rays: RayDepths, frames: list[int], body_v: np.ndarray, body_f: np.ndarray,
-                        garment_v: np.ndarray, garment_f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def signed_depth_errors(rays: RayDepths, frames: list[int], scene: ClothedScene) -> tuple[np.ndarray, np.ndarray]:
     """NeRF minus ground-truth camera depth [P] (metres; negative: in front of the surface) of every pixel where
     both terminate, and [P] bool whether the ground truth there is the garment.
 
-    frames: the global frame index of each of the warp's times (the checkpoint's meta["frames"]); body_v and
-    garment_v [T, V, 3] over the whole timeline.
+    frames: the global frame index of each of the warp's times (the checkpoint's meta["frames"]).
     """
-    faces = np.concatenate([np.asarray(body_f, np.int64), np.asarray(garment_f, np.int64) + body_v.shape[1]])
     errors, garment = [], []
     for v, cam in enumerate(rays.views.cams):
-        t = int(frames[int(rays.views.times[v])])
-        if not 0 <= t < len(body_v):
-            raise SmagaError(f"gt/body_vertices: frame {t} beyond the ground truth ({len(body_v)} frames)")
-        frag = rasterize(np.concatenate([body_v[t], garment_v[t]]), faces, cam)
+        frag = scene.fragments(cam, int(frames[int(rays.views.times[v])]))
         gt, face = frag.depth.reshape(-1), frag.face_id.reshape(-1)
         nerf = rays.depth[v].numpy().astype(np.float64)
         both = np.isfinite(nerf) & np.isfinite(gt)
         errors.append(nerf[both] - gt[both])
-        garment.append(face[both] >= len(body_f))
+        garment.append(face[both] >= scene.n_body_faces)
     return np.concatenate(errors), np.concatenate(garment)
 
 

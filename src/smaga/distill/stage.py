@@ -37,6 +37,7 @@ from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.model import CHECKPOINT, NeRF4D, load_checkpoint
 from smaga.nerf4d.stage import METRICS as NERF_METRICS
+from smaga.synth.clothed import ClothedScene
 
 _TEMPLATE_GREY = 0.5  # the template carries no appearance; the LBS baseline learns its colours
 _SURFACE_SAMPLES = 200_000  # per mesh, for distances to the ground-truth surface
@@ -164,9 +165,7 @@ def run(cfg: SmagaConfig) -> None:
             summary |= {"silhouette_iou": _nerf_iou(nerf_dir), "radius": c.eval_radius,
                         "n_template": len(template["means"])}
             if rays is not None:  # where the NeRF's own surfaces lie along its training rays
-                errors, garment = signed_depth_errors(
-                    rays, list(meta["frames"]), subject.gt("body_vertices"), subject.gt("body_faces"),
-                    subject.gt("garment_vertices"), subject.gt("garment_faces"))
+                errors, garment = signed_depth_errors(rays, list(meta["frames"]), ClothedScene.of(subject))
                 summary |= depth_metrics(errors, garment, c.eval_radius)
             (tmp / "pgi_metrics.json").write_text(json.dumps(summary, indent=1, allow_nan=True))
     parts = [f"{k} {v:.3f}" for k, v in summary.items() if isinstance(v, float) and math.isfinite(v)]
