@@ -126,7 +126,7 @@ nerf4d:
   w_occlusion: 0.05
   w_tv: 0.0005
   w_time_smooth: 0.001
-  w_time_l1: 0.0005
+  w_time_l1: 0.05
   w_deform: 10.0
   w_deform_tv: 1.0
   w_deform_time: 1.0
@@ -247,6 +247,9 @@ smad:
     lr_position: 0.0002
     lr_decay: 0.1
     grad_clip: 1.0
+    trajectory_knots: 0
+    lr_trajectory: 0.001
+    lambda_traj: 1.0
     noise_std: 0.02
     checkpoint_every: 100
     log_every: 10

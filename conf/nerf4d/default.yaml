@@ -33,7 +33,7 @@ binary_start: 0.3
 w_occlusion: 0.05
 w_tv: 0.0005
 w_time_smooth: 0.001
-w_time_l1: 0.0005
+w_time_l1: 0.05
 w_deform: 10.0
 w_deform_tv: 1.0
 w_deform_time: 1.0

@@ -48,6 +48,9 @@ train:
   lr_position: 0.0002
   lr_decay: 0.1
   grad_clip: 1.0
+  trajectory_knots: 0
+  lr_trajectory: 0.001
+  lambda_traj: 1.0
   noise_std: 0.02
   checkpoint_every: 100
   log_every: 10

@@ -165,3 +165,23 @@ def test_dynamics_parameters_decay_over_the_dynamics_phase_only(ball_root):
     assert lr_of[id(tr.sim.codes)] == pytest.approx(cfg.smad.train.lr_appearance)
     assert lr_of[id(tr.sim.network_parameters()[0])] == pytest.approx(cfg.smad.train.lr)
     assert lr_of[id(tr.sim.base_dc)] == pytest.approx(cfg.smad.train.lr_colour * 0.01**0.5)
+
+
+def test_warmup_fits_the_trajectory_and_the_windows_learn_it(ball_root):
+    cfg = _cfg(ball_root, "smad.train.warmup=0.5", "smad.train.trajectory_knots=2", "smad.train.lr_trajectory=0.01")
+    tr = _trainer(cfg)
+    net0 = [p.detach().clone() for p in tr.sim.network_parameters()]
+    hist = fit(tr, ball_root / "t.pt", None, stop_after=3, progress=False)
+    assert all({"rgb", "iso", "damp", "total"} <= set(h) and "traj" not in h for h in hist)
+    assert all(torch.equal(a, b) for a, b in zip(net0, tr.sim.network_parameters()))  # deformer frozen
+    moved = [k.detach().clone() for k in tr.traj.free]
+    assert any(k.abs().max() > 0 for k in moved)  # the free trajectory learned
+    hist = fit(tr, ball_root / "t.pt", None, progress=False)
+    assert all("traj" in h and h["traj"] > 0 for h in hist[-3:])  # windows chase it ...
+    assert all(torch.equal(a, b) for a, b in zip(moved, tr.traj.free))  # ... and do not move it
+    resumed = _trainer(cfg)
+    resumed.try_resume(ball_root / "t.pt")
+    assert all(torch.equal(a, b) for a, b in zip(moved, resumed.traj.free))  # in the checkpoint
+    off = fit(_trainer(_cfg(ball_root, "smad.train.warmup=0.5", "smad.train.trajectory_knots=2",
+                            "smad.train.lambda_traj=0")), ball_root / "u.pt", None, progress=False)
+    assert off[-1]["total"] != hist[-1]["total"]  # lambda_traj is read

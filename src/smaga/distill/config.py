@@ -21,7 +21,8 @@ class DistillConfig:
     # free-space carving (smaga.distill.carve): drop voxels that the surface_frames views' rays pass through more
     # than carve_margin (metres) in front of their termination depth, in at least carve_fraction of the views
     # that observe them (pass through or stop within the margin); carve_margin <= 0 disables. On skirt_long
-    # 3 cm / 0.2 raised precision 0.490 -> 0.550 at coverage 0.881 -> 0.886 (docs/pgi.md, "Free-space carving")
+    # 3 cm / 0.2 raised precision 0.490 -> 0.550 at coverage 0.881 -> 0.886 (docs/pgi.md, "Free-space carving");
+    # 0.5 since the residual is held small (session 5): with a right warp, 0.2 cut the skirt's hem
     carve_margin: float = 0.03
     carve_fraction: float = 0.5
     n_gaussians: int = 20000  # at most this many canonical Gaussians (voxel-grid clustering)

@@ -58,7 +58,9 @@ class NeRF4DConfig:
     w_occlusion: float = 0.05  # opacity of samples hidden behind the first surface: interiors empty into shells
     w_tv: float = 0.0005  # total variation of the spatial planes
     w_time_smooth: float = 0.001  # second difference along time of the space-time planes
-    w_time_l1: float = 0.0005  # space-time planes of the density toward 1 (a static density unless needed)
+    # space-time planes of the density toward 1: one shape that every (turning) view must agree on, unless the
+    # images need a change (skirt_long: 0.0005 -> 0.05 raised coverage 0.89 -> 0.93, precision 0.65 -> 0.68)
+    w_time_l1: float = 0.05
     w_deform: float = 10.0  # squared residual offset (m^2): strong, or the residual bends the body (docs/pgi.md)
     w_deform_tv: float = 1.0  # spatial smoothness of the offsets: a garment moves as a sheet, not as dust
     w_deform_time: float = 1.0  # second difference of the offsets along time: no jerks between frames

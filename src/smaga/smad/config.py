@@ -57,6 +57,11 @@ class TrainConfig:
     lr_position: float = 2e-4  # metres per step scale (3DGS: 1.6e-4 x scene radius, ours about 1 m)
     lr_decay: float = 0.1  # final / initial learning rate (exponential schedule)
     grad_clip: float = 1.0  # max global gradient norm
+    # free trajectories (smaga.smad.trajectories): the warm-up fits a residual per training clip, knots every
+    # trajectory_knots frames, with the appearance; the windows then learn to reproduce it. 0 = off (r = 0)
+    trajectory_knots: int = 0
+    lr_trajectory: float = 1e-3  # Adam learning rate of the knots (metres per step scale)
+    lambda_traj: float = 1.0  # weight of the windows' trajectory loss (residual error / (max_residual / 3))^2
     noise_std: float = 0.02  # random-walk noise on the velocity history, in units of the velocity std
     checkpoint_every: int = 100  # iterations between checkpoints (resume picks up the latest)
     log_every: int = 10  # iterations between DVCLive log lines

@@ -72,4 +72,6 @@ def total_loss(cfg: SmadConfig, rgb: Tensor, reg: dict[str, Tensor]) -> dict[str
     total = rgb + cfg.lambda_iso * reg["iso"] + cfg.lambda_damp * reg["damp"]
     if "fd" in reg:
         total = total + cfg.lambda_fd * reg["fd"]
+    if "traj" in reg:
+        total = total + cfg.train.lambda_traj * reg["traj"]
     return {"rgb": rgb, **reg, "total": total}

@@ -16,10 +16,11 @@ from smaga.io.atomic import atomic_file
 from smaga.smad.config import SmadConfig
 from smaga.smad.data import Clip
 from smaga.smad.features import random_walk_noise
-from smaga.smad.losses import regularisers, rgb_l1, total_loss
+from smaga.smad.losses import damp_loss, iso_loss, regularisers, rgb_l1, total_loss
 from smaga.smad.render_nodes import render_frames
 from smaga.smad.rollout import rollout
 from smaga.smad.simulator import Smad, State
+from smaga.smad.trajectories import FreeTrajectories, trajectory_loss
 
 
 @dataclass
@@ -63,6 +64,8 @@ class Trainer:
         self.cfg, self.sim, self.clips, self.render_cfg, self.fingerprint = cfg, sim, clips, render_cfg, fingerprint
         t = cfg.train
         self.warmup = warmup_iterations(cfg)
+        self.traj = (FreeTrajectories([c.clip.drv.n_frames for c in clips], sim.n_nodes, t.trajectory_knots)
+                     .to(sim.x_rest.device) if t.trajectory_knots > 0 else None)
         gauss = sim.gaussian_parameters()
         lrs = {"colour": t.lr_colour, "opacity": t.lr_opacity, "scale": t.lr_scale, "rotation": t.lr_rotation,
                "position": t.lr_position}
@@ -73,6 +76,8 @@ class Trainer:
                    {"params": sim.physics_parameters(), "lr": t.lr_physics}]
         groups = [{"params": sim.skinning_parameters(), "lr": t.lr_appearance}]
         groups += [{"params": gauss[k], "lr": lrs[k]} for k in lrs if k in gauss]
+        if self.traj is not None:  # learns in the warm-up only (the windows read it detached)
+            groups.append({"params": list(self.traj.parameters()), "lr": t.lr_trajectory})
         groups = [g for g in dynamic + groups if g["params"]]
         n_dynamic = sum(1 for g in dynamic if g["params"])
         self.optim = torch.optim.Adam(groups)
@@ -90,14 +95,25 @@ class Trainer:
         return random_walk_noise(shape, std, self.gen).to(self.sim.x_rest.device)
 
     def _warmup_losses(self) -> tuple[dict[str, Tensor], float]:
-        """One random training frame with the deformer frozen (r = 0, no U_psi deltas): appearance + skinning."""
+        """One random training frame with the deformer frozen (no U_psi deltas): appearance + skinning, and the
+        free trajectory when there is one (r from its knots, with L_iso and L_damp on it), else r = 0."""
         k = int(torch.randint(len(self.clips), (1,), generator=self.gen))
         tc = self.clips[k]
         t = int(torch.randint(tc.clip.drv.n_frames, (1,), generator=self.gen))
-        g = self.sim.gaussians(tc.clip.drv, self.sim.initial_state(t), None)
+        state = self.sim.initial_state(t)
+        if self.traj is not None:
+            state.r = self.traj.residual(k, t)
+        g = self.sim.gaussians(tc.clip.drv, state, None)
         images = render_frames([g], tc.viewmats, tc.Ks, tc.width, tc.height, self.render_cfg)
         rgb = rgb_l1(images, tc.targets[[t]].to(images.device))
-        return {"rgb": rgb, "total": rgb}, 1.0
+        if self.traj is None:
+            return {"rgb": rgb, "total": rgb}, 1.0
+        cfg, s = self.sim.cfg, self.sim.stats
+        iso = iso_loss(g.means, self.sim.senders, self.sim.receivers, self.sim.edge_rest_lengths(), s.edge_scale,
+                       cfg.iso_saturation)  # on world positions: lengths do not depend on the frame's axes
+        damp = damp_loss(self.traj.velocity(k).reshape(-1, 3) / tc.clip.drv.dt, s.vel_std)
+        total = rgb + cfg.lambda_iso * iso + cfg.lambda_damp * damp
+        return {"rgb": rgb, "iso": iso, "damp": damp, "total": total}, 1.0
 
     def _window_losses(self) -> tuple[dict[str, Tensor], float]:
         """One window of the next clip (round-robin), continuing its detached rollout state."""
@@ -111,7 +127,12 @@ class Trainer:
         images = render_frames(ro.gaussians, tc.viewmats, tc.Ks, tc.width, tc.height, self.render_cfg)
         rgb = rgb_l1(images, tc.targets[ro.frames].to(images.device))
         self.cursors[k] = ro.state.detach()
-        return total_loss(self.cfg, rgb, regularisers(self.sim, ro)), float(n)
+        reg = regularisers(self.sim, ro)
+        if self.traj is not None:  # the windows learn to reproduce the warm-up's free trajectory
+            scale = self.cfg.max_residual / 3
+            reg["traj"] = torch.stack([trajectory_loss(st.r, self.traj.residual(k, st.frame).detach(), scale)
+                                       for st, _ in ro.steps if st.frame in ro.frames]).mean()
+        return total_loss(self.cfg, rgb, reg), float(n)
 
     def step(self) -> dict[str, float]:
         """One iteration: a warm-up frame, or a rollout window (render, backpropagate, clip, step). Returns the
@@ -120,7 +141,8 @@ class Trainer:
         losses, n = self._warmup_losses() if warm else self._window_losses()
         self.optim.zero_grad(set_to_none=True)
         losses["total"].backward()
-        gnorm = torch.nn.utils.clip_grad_norm_(self.sim.parameters(), self.cfg.train.grad_clip)
+        params = [p for g in self.optim.param_groups for p in g["params"]]
+        gnorm = torch.nn.utils.clip_grad_norm_(params, self.cfg.train.grad_clip)
         self.optim.step()
         self.sched.step()
         self.iteration += 1
@@ -131,6 +153,7 @@ class Trainer:
     def state_dict(self) -> dict[str, Any]:
         return {
             "fingerprint": self.fingerprint, "iteration": self.iteration, "model": self.sim.state_dict(),
+            "trajectories": None if self.traj is None else self.traj.state_dict(),
             "optim": self.optim.state_dict(), "sched": self.sched.state_dict(), "gen": self.gen.get_state(),
             "cursors": [{"r": c.r, "u": c.u, "hist": c.hist, "frame": c.frame} for c in self.cursors],
         }
@@ -139,6 +162,8 @@ class Trainer:
         if sd.get("fingerprint") != self.fingerprint:
             raise SmagaError(f"{source}: checkpoint of another configuration or input")
         self.sim.load_state_dict(sd["model"])
+        if self.traj is not None:
+            self.traj.load_state_dict(sd["trajectories"])
         self.optim.load_state_dict(sd["optim"])
         self.sched.load_state_dict(sd["sched"])
         self.gen.set_state(sd["gen"])
