@@ -141,7 +141,7 @@ class Trainer:
         losses, n = self._warmup_losses() if warm else self._window_losses()
         self.optim.zero_grad(set_to_none=True)
         losses["total"].backward()
-        params = [p for g in self.optim.param_groups for p in g["params"]]
+        params = list(self.sim.parameters()) + ([] if self.traj is None else list(self.traj.parameters()))
         gnorm = torch.nn.utils.clip_grad_norm_(params, self.cfg.train.grad_clip)
         self.optim.step()
         self.sched.step()
