@@ -60,6 +60,7 @@ class Evaluation:
     h: Tensor  # [M, latent] processed node latents h^l_i
     y: Tensor  # [M, 3] node positions in the root frame (driving + residual)
     a_drv: Tensor  # [M, 3] driving acceleration of the nodes in the root frame (constant input)
+    free: Tensor | None = None  # [M, 3] gated free forces of the prior, when evaluate integrated them (prior_forces)
 
 
 @dataclass
@@ -245,7 +246,8 @@ class Smad(nn.Module):
             accel = gate * accel
         ev = Evaluation(accel=accel, h=h, y=y, a_drv=a_drv)
         if self.cfg.prior_forces:  # a node of mobility m_i feels that fraction of the carried frame's inertia
-            ev.accel = ev.accel + self._gated(self._free_forces(ev))
+            ev.free = self._gated(self._free_forces(ev))  # kept: fd_target needs the same forces
+            ev.accel = ev.accel + ev.free
         if self.cfg.pin_damper:  # the spring-damper is integrated, not only a regulariser's target
             ev.accel = ev.accel + self._pin_damper(state)
         if self.cfg.deformer == "none":
@@ -289,7 +291,8 @@ class Smad(nn.Module):
         assert self.log_k_pin is not None, "fd_target needs smad.physics_reg"
         # a node of mobility m_i is a fraction m_i free mass: the prior of a fully free node, gated like the network
         if self.cfg.pin_damper:  # the pin-damper is integrated as it is (evaluate), the gate acts on the rest
-            return self._gated(self._free_forces(ev)) + self._pin_damper(state)
+            free = ev.free if ev.free is not None else self._gated(self._free_forces(ev))
+            return free + self._pin_damper(state)
         return self._gated(self._free_forces(ev) + self._pin_damper(state))
 
     def _gated(self, a: Tensor) -> Tensor:
