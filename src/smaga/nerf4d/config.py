@@ -62,6 +62,12 @@ class NeRF4DConfig:
     # images need a change (skirt_long: 0.0005 -> 0.05 raised coverage 0.89 -> 0.93, precision 0.65 -> 0.68)
     w_time_l1: float = 0.05
     w_deform: float = 10.0  # squared residual offset (m^2): strong, or the residual bends the body (docs/pgi.md)
+    # garment-aware residual (default off): the squared-offset weight falls from w_deform to w_deform_far with
+    # the sample's distance to the nearest canonical bone, smoothstep over [deform_body_radius, + deform_release]
+    # metres, so the body keeps the skeleton's warp and a hem far from every bone may swing; radius <= 0: off
+    deform_body_radius: float = 0.0
+    deform_release: float = 0.08
+    w_deform_far: float = 0.1
     w_deform_tv: float = 1.0  # spatial smoothness of the offsets: a garment moves as a sheet, not as dust
     w_deform_time: float = 1.0  # second difference of the offsets along time: no jerks between frames
     # evaluation and logging

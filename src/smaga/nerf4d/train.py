@@ -10,6 +10,7 @@ import torch
 from scipy import ndimage
 from tqdm import tqdm
 
+from smaga.body.bone_weights import bone_distances
 from smaga.errors import SmagaError
 from smaga.io.subject import Camera, PreparedSubject
 from smaga.nerf4d.config import NeRF4DConfig
@@ -139,9 +140,21 @@ def binary(opacity: torch.Tensor) -> torch.Tensor:
     return (4.0 * opacity * (1.0 - opacity)).mean() if opacity.numel() else opacity.sum() * 0.0
 
 
+def deform_weights(x_sk: torch.Tensor, warp: SkeletonWarp, cfg: NeRF4DConfig) -> torch.Tensor | None:
+    """[m] weight of each sample's squared residual offset by its distance to the nearest canonical bone, or None
+    (cfg.deform_body_radius <= 0: the uniform cfg.w_deform)."""
+    if cfg.deform_body_radius <= 0:
+        return None
+    d = bone_distances(x_sk, warp.joints_c, warp.parents).min(1).values
+    u = ((d - cfg.deform_body_radius) / max(cfg.deform_release, 1e-6)).clamp(0.0, 1.0)
+    return cfg.w_deform + (cfg.w_deform_far - cfg.w_deform) * u * u * (3 - 2 * u)
+
+
 def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg: NeRF4DConfig,
-           frac: float = 1.0) -> dict[str, torch.Tensor]:
-    """Named loss terms (already weighted) of one batch at `frac` of training; `total` is their sum."""
+           frac: float = 1.0, deform_weight: torch.Tensor | None = None) -> dict[str, torch.Tensor]:
+    """Named loss terms (already weighted) of one batch at `frac` of training; `total` is their sum.
+
+    deform_weight: [m] per-sample weights of the squared offset (`deform_weights`); None: cfg.w_deform."""
     zero = rgb.sum() * 0.0
     w_dist = cfg.w_distortion if frac >= cfg.distortion_start else 0.0
     w_bin = cfg.w_binary if frac >= cfg.binary_start else 0.0
@@ -152,7 +165,8 @@ def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg:
         "binary": w_bin * binary(out["opacity"]),
         "sparsity": cfg.w_sparsity * out["opacity"].mean() if out["opacity"].numel() else zero,
         "occlusion": cfg.w_occlusion * (out["opacity"] * out["occluded"]).mean() if out["opacity"].numel() else zero,
-        "deform": cfg.w_deform * out["offset"].pow(2).sum(-1).mean() if out["offset"].numel() else zero,
+        "deform": ((cfg.w_deform if deform_weight is None else deform_weight) * out["offset"].pow(2).sum(-1)).mean()
+        if out["offset"].numel() else zero,
         "tv": cfg.w_tv * sum(p.tv() for p in model.field.planes()),
         "time_smooth": cfg.w_time_smooth * sum(p.time_smoothness() for p in model.field.planes()),
         "time_l1": cfg.w_time_l1 * sum(p.time_l1() for p in model.field.planes()),
@@ -213,7 +227,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
         out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[vids.to(views.times.device)], cfg.samples,
                           generator=gen)
-        terms = losses(model, out, rgb, mask, cfg, frac)
+        terms = losses(model, out, rgb, mask, cfg, frac, deform_weights(out["x_sk"], warp, cfg))
         opt.zero_grad(set_to_none=True)
         terms["total"].backward()
         opt.step()
