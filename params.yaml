@@ -128,6 +128,9 @@ nerf4d:
   w_time_smooth: 0.001
   w_time_l1: 0.05
   w_deform: 10.0
+  deform_body_radius: 0.0
+  deform_release: 0.08
+  w_deform_far: 0.1
   w_deform_tv: 1.0
   w_deform_time: 1.0
   iou_stride: 1
