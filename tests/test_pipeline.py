@@ -56,6 +56,20 @@ def test_dvc_repro_tiny_runs_every_stage_then_is_a_no_op(tiny_repo):
     assert stages_ran(second) == set(), second[-2000:]
 
 
+def test_bench_headroom_scores_the_trained_model(tiny_repo):
+    """Runs after the repro above: the tiny model's nodes on their own and on the ground-truth motion."""
+    import json
+
+    repo, env = tiny_repo
+    out = sh_ok([sys.executable, "-m", "smaga.cli", "bench", "headroom", "--epochs", "1", "--threads", "1", "--json",
+                 "--modes", "model,gt", "profile=tiny", f"paths.root={repo}"], repo, env)
+    res = json.JSONDecoder().raw_decode(out[out.index("{"):])[0]
+    assert set(res) == {"model", "gt", "nodes"} and 0 < res["nodes"]["garment"] < res["nodes"]["total"]
+    for mode in ("model", "gt"):
+        assert set(res[mode]) == {"train_l1", "train", "test_pose", "test_view", "ood"}
+        assert all(10 < res[mode][s] < 80 for s in ("train", "test_pose", "test_view", "ood")), res
+
+
 def _edit_params(repo: Path, edit) -> None:
     params = yaml.safe_load((repo / "params.yaml").read_text())
     edit(params)

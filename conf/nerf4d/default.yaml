@@ -7,6 +7,7 @@ bbox_margin: 0.45
 hull_resolution: 64
 hull_min_fraction: 0.85
 hull_dilate_px: 2
+hull_mask_threshold: 0.5
 hull_prune_at: []
 hull_prune_opacity: 0.02
 hull_prune_margin: 1

@@ -1,7 +1,7 @@
 import numpy as np
 import torch
 
-from smaga.nerf4d.hull import Grid, carve, depth_ranges
+from smaga.nerf4d.hull import Grid, carve, depth_ranges, dilate_masks, project
 from tests.conftest import look_at_camera, render_ball
 
 CENTRE = np.array([0.0, 0.0, 1.0])
@@ -50,3 +50,20 @@ def test_depth_ranges_bracket_the_surface():
     n, f = float(near[0].flatten()[c]), float(far[0].flatten()[c])
     assert 3.0 - R - 0.05 <= n <= 3.0 - R and 3.0 + R <= f <= 3.0 + R + 0.05
     assert (near[0] > far[0]).flatten()[0]  # a corner pixel sees nothing
+
+
+def test_mask_threshold_keeps_partly_covered_pixels():
+    masks = np.zeros((1, 6, 6))
+    masks[0, 2, 2], masks[0, 2, 3], masks[0, 4, 4] = 1.0, 0.3, 0.01
+    assert dilate_masks(masks, 0).sum() == 1  # the mask's own edge: >= 0.5
+    assert [tuple(p) for p in np.argwhere(dilate_masks(masks, 0, 0.2)[0])] == [(2, 2), (2, 3)]
+    assert not dilate_masks(masks, 0, 0.2)[0, 4, 4]  # 0.01 is not above 0.2
+    assert dilate_masks(masks, 0, 0.0)[0, 4, 4]  # any coverage counts at 0
+    # a point that projects onto the 0.3 pixel survives carving only with the lower threshold
+    cam = _ring(6)[8]
+    x = torch.as_tensor(CENTRE[None], dtype=torch.float32)
+    uv, _ = project(x, cam)
+    masks = np.zeros((1, 6, 6))
+    masks[0, int(uv[0, 1]), int(uv[0, 0])] = 0.3
+    assert not carve(lambda v: x, [cam], masks, 1.0, 0)[0]
+    assert carve(lambda v: x, [cam], masks, 1.0, 0, mask_threshold=0.1)[0]

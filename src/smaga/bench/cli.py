@@ -1,4 +1,5 @@
-"""`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--threads T]`."""
+"""`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--threads T]` and
+`smaga bench headroom [--modes A,B] [--epochs E] [--threads T] [--json] [overrides ...]`."""
 
 from __future__ import annotations
 
@@ -20,11 +21,44 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     r.add_argument("--seed", type=int, default=0, help="scene seed")
     r.add_argument("--json", action="store_true", help="print one JSON list instead of a table")
+    h = sub.add_parser("headroom", help="a trained SMAD model's nodes on the ground-truth motion (synthetic subjects)")
+    h.add_argument("--modes", default="model,gt,gt_body,gt_garment", help="motions scored, comma-separated")
+    h.add_argument("--epochs", type=int, default=6, help="appearance refit passes over the training frames")
+    h.add_argument("--k", type=int, default=8, help="ground-truth vertices each node follows")
+    h.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    h.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    h.add_argument("overrides", nargs="*", help="config overrides, e.g. paths.root=DIR subject=skirt_long")
     return p
+
+
+def headroom(args: argparse.Namespace) -> None:
+    import torch
+
+    from smaga.bench.headroom import run
+    from smaga.config import compose
+
+    if args.epochs <= 0 or args.k <= 0 or args.threads <= 0:
+        raise SmagaError("bench headroom: --epochs, --k and --threads must be positive")
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(0)
+    res = run(compose(args.overrides), [m for m in args.modes.split(",") if m], args.epochs, args.k)
+    if args.json:
+        json.dump(res, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return
+    nodes = res.pop("nodes")
+    print(f"{int(nodes['total'])} nodes, {int(nodes['garment'])} on the garment; PSNR (dB), difference to `model`")
+    base = res.get("model")
+    for mode, row in res.items():
+        cells = [f"{s} {v:6.2f}" + (f" ({v - base[s]:+.2f})" if base and mode != "model" else "")
+                 for s, v in row.items() if s != "train_l1"]
+        print(f"{mode:>10}: " + "  ".join(cells))
 
 
 def main(argv: list[str]) -> None:
     args = _parser().parse_args(argv)
+    if args.what == "headroom":
+        return headroom(args)
     if min(args.n) <= 0 or min(args.sizes) <= 0 or args.repeats <= 0 or args.torch_repeats <= 0 or args.threads <= 0:
         raise SmagaError("bench render: --n, --sizes, --repeats, --torch-repeats and --threads must be positive")
     from smaga.bench.render import run_cell

@@ -62,9 +62,10 @@ def project(points: torch.Tensor, cam: Camera) -> tuple[torch.Tensor, torch.Tens
     return uv, z
 
 
-def dilate_masks(masks: np.ndarray, pixels: int) -> np.ndarray:
-    """[V, H, W] soft masks -> [V, H, W] bool, each foreground (>= 0.5) grown by `pixels`."""
-    fg = masks >= 0.5
+def dilate_masks(masks: np.ndarray, pixels: int, threshold: float = 0.5) -> np.ndarray:
+    """[V, H, W] soft masks -> [V, H, W] bool, each foreground (>= 0.5, or > threshold when that is lower)
+    grown by `pixels`."""
+    fg = masks >= threshold if threshold >= 0.5 else masks > threshold
     if pixels <= 0:
         return fg
     ball = ndimage.generate_binary_structure(2, 1)
@@ -77,6 +78,7 @@ def carve(
     masks: np.ndarray,
     min_fraction: float,
     dilate_px: int,
+    mask_threshold: float = 0.5,
 ) -> torch.Tensor:
     """Carve a visual hull.
 
@@ -87,13 +89,14 @@ def carve(
         min_fraction: share of views that must see a point inside the mask (points outside a view's image or
             behind its camera count as inside: that view cannot rule them out).
         dilate_px: mask dilation before the test.
+        mask_threshold: foreground test of the soft masks (`dilate_masks`).
 
     Returns:
         [P] bool occupancy.
     """
     V = len(cams)
     assert masks.ndim == 3 and masks.shape[0] == V, f"masks {masks.shape} != [{V}, H, W]"
-    fg = torch.as_tensor(dilate_masks(masks, dilate_px))
+    fg = torch.as_tensor(dilate_masks(masks, dilate_px, mask_threshold))
     votes = None
     for v, cam in enumerate(cams):
         uv, z = project(points_at(v), cam)

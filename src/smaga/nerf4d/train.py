@@ -84,7 +84,7 @@ def build_hull(warp: SkeletonWarp, views: Views, cfg: NeRF4DConfig) -> tuple[Gri
     x = grid.centres()
     w = warp.canonical_weights(x)
     occ = carve(lambda v: warp.forward(x, int(views.times[v]), w), views.cams, views.mask.numpy(),
-                cfg.hull_min_fraction, cfg.hull_dilate_px)
+                cfg.hull_min_fraction, cfg.hull_dilate_px, cfg.hull_mask_threshold)
     # one voxel of slack so nearest-voxel lookups never clip a surface lying on the hull's boundary
     occ = ndimage.binary_dilation(occ.reshape(grid.shape).numpy(), iterations=1)
     if not occ.any():

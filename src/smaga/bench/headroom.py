@@ -1,0 +1,179 @@
+"""How much any deformer could gain on a synthetic subject: the trained model's node Gaussians moved by the
+ground-truth surface motion instead of its own rollout (`smaga bench headroom`).
+
+Each node follows the rigid motion of its k nearest ground-truth vertices (body and garment, canonical frame
+-> frame t, Kabsch). Because a model's appearance is co-adapted to its own motion, every mode refits the
+per-node colour, opacity and scale on the training frames under the motion it is scored with (the same
+optimiser and steps for every mode), so the modes differ only in the motion. Modes:
+
+  model       the model's own rollout (what `train-smad` renders; the baseline of the differences)
+  gt          every node on the ground-truth motion
+  gt_body     body nodes on the ground truth, garment nodes as the model moves them
+  gt_garment  garment nodes on the ground truth, body nodes as the model moves them
+
+A node is a garment node when its nearest ground-truth vertex at the canonical frame is a garment vertex.
+Orientations are the model's in every mode. See docs/smad.md ("Headroom").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from scipy.spatial import cKDTree
+from torch import Tensor
+
+from smaga.config import SmagaConfig
+from smaga.errors import SmagaError
+from smaga.evaluate.image_metrics import psnr
+from smaga.io.subject import PreparedSubject
+from smaga.smad.data import camera_tensors, clip_of
+
+MODES = ("model", "gt", "gt_body", "gt_garment")
+SPLITS = ("train", "test_pose", "test_view", "ood")
+
+
+def kabsch(P: np.ndarray, Q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Least-squares rigid maps of point sets P -> Q [M, k, 3]: R [M, 3, 3] (proper rotations), t [M, 3]."""
+    assert P.shape == Q.shape and P.ndim == 3 and P.shape[2] == 3, f"P {P.shape}, Q {Q.shape}: expected [M, k, 3]"
+    pc, qc = P.mean(1, keepdims=True), Q.mean(1, keepdims=True)
+    U, _, Vt = np.linalg.svd(np.einsum("mki,mkj->mij", P - pc, Q - qc))
+    V = np.swapaxes(Vt, 1, 2)
+    d = np.sign(np.linalg.det(V @ np.swapaxes(U, 1, 2)))  # -1: a reflection, flip the weakest axis
+    D = np.broadcast_to(np.eye(3), (len(P), 3, 3)).copy()
+    D[:, 2, 2] = d
+    R = V @ D @ np.swapaxes(U, 1, 2)
+    return R, qc[:, 0] - np.einsum("mij,mj->mi", R, pc[:, 0])
+
+
+@dataclass
+class SurfaceMotion:
+    """Nodes [M, 3] at the canonical frame attached to their k nearest ground-truth vertices."""
+
+    x0: np.ndarray  # [M, 3]
+    neighbours: np.ndarray  # [M, k] vertex indices
+    garment: np.ndarray  # [M] bool: nearest vertex is a garment vertex
+    vertices: np.ndarray  # [F, N, 3] body then garment vertices of every frame
+    canonical: int  # global frame of x0
+
+    @staticmethod
+    def attach(x0: np.ndarray, body: np.ndarray, garment: np.ndarray, canonical: int, k: int) -> "SurfaceMotion":
+        verts = np.concatenate([body, garment], 1).astype(np.float64)
+        _, nn = cKDTree(verts[canonical]).query(x0, k=k)
+        nn = nn.reshape(len(x0), -1)
+        return SurfaceMotion(np.asarray(x0, np.float64), nn, nn[:, 0] >= body.shape[1], verts, canonical)
+
+    def at(self, frame: int) -> np.ndarray:
+        """[M, 3] node positions at a global frame."""
+        R, t = kabsch(self.vertices[self.canonical][self.neighbours], self.vertices[frame][self.neighbours])
+        return np.einsum("mij,mj->mi", R, self.x0) + t
+
+
+def mix(mode: str, model: Tensor, gt: Tensor, garment: Tensor) -> Tensor:
+    """The node positions [M, 3] a mode scores: the model's, the ground truth's, or one per node group."""
+    if mode == "model":
+        return model
+    if mode == "gt":
+        return gt
+    if mode == "gt_body":
+        return torch.where(garment[:, None], model, gt)
+    if mode == "gt_garment":
+        return torch.where(garment[:, None], gt, model)
+    raise SmagaError(f"bench headroom: unknown mode '{mode}' (one of {', '.join(MODES)})")
+
+
+class Appearance(torch.nn.Module):
+    """Per-node colour, opacity and scale, refitted under a given motion (orientation and positions given)."""
+
+    def __init__(self, colours: Tensor, opacities: Tensor, scales: Tensor) -> None:
+        super().__init__()
+        self.colours = torch.nn.Parameter(colours.detach().clone())
+        self.logits = torch.nn.Parameter(torch.logit(opacities.detach().clamp(1e-4, 1 - 1e-4)))
+        self.log_scales = torch.nn.Parameter(scales.detach().clamp_min(1e-6).log())
+
+    def render(self, means: Tensor, quats: Tensor, viewmats: Tensor, Ks: Tensor, w: int, h: int, render_cfg) -> Tensor:
+        from smaga.render import render
+
+        return render(means, quats, self.log_scales.exp(), torch.sigmoid(self.logits), self.colours, viewmats, Ks,
+                      w, h, config=render_cfg).image
+
+
+def fit(app: Appearance, frames: list[tuple[Tensor, Tensor, Tensor, Tensor, Tensor]], w: int, h: int, render_cfg,
+        epochs: int, seed: int) -> float:
+    """L1 fit of the appearance on frames (means, quats, viewmats, Ks, target [C, H, W, 3]); last epoch's mean L1."""
+    opt = torch.optim.Adam([{"params": [app.colours], "lr": 0.01}, {"params": [app.logits], "lr": 0.05},
+                            {"params": [app.log_scales], "lr": 0.01}])
+    gen = torch.Generator().manual_seed(seed)
+    last = float("nan")
+    for _ in range(epochs):
+        losses = []
+        for i in torch.randperm(len(frames), generator=gen).tolist():
+            means, quats, vm, K, target = frames[i]
+            loss = (app.render(means, quats, vm, K, w, h, render_cfg) - target).abs().mean()
+            opt.zero_grad(set_to_none=True)
+            loss.backward()
+            opt.step()
+            losses.append(float(loss.detach()))
+        last = float(np.mean(losses))
+    return last
+
+
+def _check_gt(subject: PreparedSubject) -> None:
+    if not subject.has_gt():
+        raise SmagaError(f"{subject.root / 'gt'}: bench headroom needs a synthetic subject's ground truth")
+
+
+def run(cfg: SmagaConfig, modes: list[str], epochs: int, k: int = 8) -> dict[str, dict[str, float]]:
+    """PSNR (dB) per mode and split of the trained `cfg.smad.method` model, every mode's appearance refitted."""
+    from smaga.graph.io import graph_path, load_graph
+    from smaga.smad.data import build_model
+    from smaga.smad.rollout import rollout_sequence
+    from smaga.smad.stage import train_clips
+
+    for m in modes:
+        mix(m, torch.zeros(1, 3), torch.zeros(1, 3), torch.zeros(1, dtype=torch.bool))  # unknown modes fail first
+    name = cfg.subject.name
+    subject = PreparedSubject(cfg.paths.prepared(name))
+    _check_gt(subject)
+    weights = cfg.paths.models(cfg.smad.method, name) / "model.pt"
+    if not weights.is_file():
+        raise SmagaError(f"{weights}: no trained model (run `smaga train-smad`)")
+    clips = train_clips(subject, "cpu")
+    sim = build_model(cfg.smad, load_graph(graph_path(cfg.paths, name)), subject, [c.clip for c in clips], cfg.seed, "cpu")
+    sim.load_state_dict(torch.load(weights, map_location="cpu", weights_only=True)["model"])
+    splits = {s: subject.splits()[s] for s in SPLITS if s in subject.splits()}
+    rolled: dict[int, tuple[Tensor, Tensor]] = {}  # global frame -> the model's means, quats
+    for split in splits.values():
+        for seq in split.sequences:
+            clip = clip_of(subject, seq, "cpu")
+            gs = rollout_sequence(sim, clip.drv)
+            rolled |= {t: (gs[t - clip.first].means, gs[t - clip.first].quats) for t in seq.frames}
+    start = rollout_sequence(sim, clips[0].clip.drv)[0]  # decoded Gaussians at the canonical frame
+    surface = SurfaceMotion.attach(start.means.numpy(), np.asarray(subject.gt("body_vertices")),
+                                   np.asarray(subject.gt("garment_vertices")), clips[0].clip.first, k)
+    garment = torch.as_tensor(surface.garment)
+    gt_pos = {t: torch.as_tensor(surface.at(t), dtype=torch.float32) for t in rolled}
+    cams = subject.cameras()
+    results: dict[str, dict[str, float]] = {}
+    for mode in modes:
+        def frames_of(split):
+            vm, K, w, h = camera_tensors(cams, split.cameras, "cpu")
+            target = lambda t: torch.as_tensor(np.stack([subject.frame(c, t) for c in split.cameras]))  # noqa: E731
+            return [(mix(mode, rolled[t][0], gt_pos[t], garment), rolled[t][1], vm, K, target(t))
+                    for seq in split.sequences for t in seq.frames], w, h
+
+        app = Appearance(start.colours, start.opacities, start.scales)
+        train, w, h = frames_of(splits["train"])
+        l1 = fit(app, train, w, h, cfg.render, epochs, cfg.seed)
+        row = {"train_l1": l1}
+        with torch.no_grad():
+            for s, split in splits.items():
+                frames, w, h = frames_of(split)
+                scores = [psnr(im.clamp(0, 1).numpy(), tgt.numpy()[c])
+                          for means, quats, vm, K, tgt in frames
+                          for c, im in enumerate(app.render(means, quats, vm, K, w, h, cfg.render))]
+                row[s] = float(np.mean(scores))
+        results[mode] = row
+    results["nodes"] = {"total": float(len(garment)), "garment": float(garment.sum())}
+    return results
