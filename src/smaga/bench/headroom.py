@@ -128,7 +128,7 @@ def run(cfg: SmagaConfig, modes: list[str], epochs: int, k: int = 8) -> dict[str
     """PSNR (dB) per mode and split of the trained `cfg.smad.method` model, every mode's appearance refitted."""
     from smaga.graph.io import graph_path, load_graph
     from smaga.smad.data import build_model
-    from smaga.smad.rollout import rollout_sequence
+    from smaga.smad.rollout import rollout, rollout_sequence
     from smaga.smad.stage import train_clips
 
     for m in modes:
@@ -149,7 +149,9 @@ def run(cfg: SmagaConfig, modes: list[str], epochs: int, k: int = 8) -> dict[str
             clip = clip_of(subject, seq, "cpu")
             gs = rollout_sequence(sim, clip.drv)
             rolled |= {t: (gs[t - clip.first].means, gs[t - clip.first].quats) for t in seq.frames}
-    start = rollout_sequence(sim, clips[0].clip.drv)[0]  # decoded Gaussians at the canonical frame
+    # the decoded Gaussians at the canonical frame: the start of the first training clip
+    with torch.no_grad():
+        start = rollout(sim, clips[0].clip.drv, sim.initial_state(0), 1, include_start=True).gaussians[0]
     surface = SurfaceMotion.attach(start.means.numpy(), np.asarray(subject.gt("body_vertices")),
                                    np.asarray(subject.gt("garment_vertices")), clips[0].clip.first, k)
     garment = torch.as_tensor(surface.garment)
