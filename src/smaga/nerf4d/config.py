@@ -22,8 +22,8 @@ class NeRF4DConfig:
     hull_resolution: int = 64  # voxels along the box's longest side
     hull_min_fraction: float = 0.85  # a voxel survives when inside the (dilated) mask in this share of frames
     hull_dilate_px: int = 2  # mask dilation: tolerance for the garment's swing the skeleton does not explain
-    # a pixel is foreground for carving when its soft mask exceeds this (0.5: the mask's own edge; a small value
-    # keeps every pixel the silhouette touches, about half a pixel of growth, finer than one pixel's dilation)
+    # a pixel is foreground for carving when its soft mask reaches this (0.5: the mask's own edge); below 0.5,
+    # when it exceeds it (0.01 keeps every pixel the silhouette touches: about half a pixel of growth)
     hull_mask_threshold: float = 0.5
     # occupancy refinement (smaga.nerf4d.prune): after these fractions of training, hull voxels whose opacity
     # stays below hull_prune_opacity at every one of hull_prune_times frames go, survivors grow back by a margin

@@ -63,8 +63,8 @@ def project(points: torch.Tensor, cam: Camera) -> tuple[torch.Tensor, torch.Tens
 
 
 def dilate_masks(masks: np.ndarray, pixels: int, threshold: float = 0.5) -> np.ndarray:
-    """[V, H, W] soft masks -> [V, H, W] bool, each foreground (>= 0.5, or > threshold when that is lower)
-    grown by `pixels`."""
+    """[V, H, W] soft masks -> [V, H, W] bool foreground grown by `pixels`. Foreground: mask >= threshold for a
+    threshold of 0.5 or more (0.5: the mask's own edge), mask > threshold below it (0: any coverage)."""
     fg = masks >= threshold if threshold >= 0.5 else masks > threshold
     if pixels <= 0:
         return fg
