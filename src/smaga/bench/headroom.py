@@ -131,8 +131,9 @@ def run(cfg: SmagaConfig, modes: list[str], epochs: int, k: int = 8) -> dict[str
     from smaga.smad.rollout import rollout, rollout_sequence
     from smaga.smad.stage import train_clips
 
-    for m in modes:
-        mix(m, torch.zeros(1, 3), torch.zeros(1, 3), torch.zeros(1, dtype=torch.bool))  # unknown modes fail first
+    unknown = [m for m in modes if m not in MODES]
+    if unknown:  # before any work: the same message as `mix`
+        raise SmagaError(f"bench headroom: unknown mode '{unknown[0]}' (one of {', '.join(MODES)})")
     name = cfg.subject.name
     subject = PreparedSubject(cfg.paths.prepared(name))
     _check_gt(subject)
@@ -157,23 +158,26 @@ def run(cfg: SmagaConfig, modes: list[str], epochs: int, k: int = 8) -> dict[str
     garment = torch.as_tensor(surface.garment)
     gt_pos = {t: torch.as_tensor(surface.at(t), dtype=torch.float32) for t in rolled}
     cams = subject.cameras()
+    # per split, loaded once for every mode: (frame, viewmats, Ks, targets [C, H, W, 3]) and the image size
+    views: dict[str, tuple[list[tuple[int, Tensor, Tensor, Tensor]], int, int]] = {}
+    for s, split in splits.items():
+        vm, K, w, h = camera_tensors(cams, split.cameras, "cpu")
+        views[s] = ([(t, vm, K, torch.as_tensor(np.stack([subject.frame(c, t) for c in split.cameras])))
+                     for seq in split.sequences for t in seq.frames], w, h)
     results: dict[str, dict[str, float]] = {}
     for mode in modes:
-        def frames_of(split):
-            vm, K, w, h = camera_tensors(cams, split.cameras, "cpu")
-            target = lambda t: torch.as_tensor(np.stack([subject.frame(c, t) for c in split.cameras]))  # noqa: E731
-            return [(mix(mode, rolled[t][0], gt_pos[t], garment), rolled[t][1], vm, K, target(t))
-                    for seq in split.sequences for t in seq.frames], w, h
+        def frames_of(s: str) -> list[tuple[Tensor, Tensor, Tensor, Tensor, Tensor]]:
+            return [(mix(mode, rolled[t][0], gt_pos[t], garment), rolled[t][1], vm, K, target)
+                    for t, vm, K, target in views[s][0]]
 
         app = Appearance(start.colours, start.opacities, start.scales)
-        train, w, h = frames_of(splits["train"])
-        l1 = fit(app, train, w, h, cfg.render, epochs, cfg.seed)
-        row = {"train_l1": l1}
+        _, w, h = views["train"]
+        row = {"train_l1": fit(app, frames_of("train"), w, h, cfg.render, epochs, cfg.seed)}
         with torch.no_grad():
-            for s, split in splits.items():
-                frames, w, h = frames_of(split)
+            for s in splits:
+                _, w, h = views[s]
                 scores = [psnr(im.clamp(0, 1).numpy(), tgt.numpy()[c])
-                          for means, quats, vm, K, tgt in frames
+                          for means, quats, vm, K, tgt in frames_of(s)
                           for c, im in enumerate(app.render(means, quats, vm, K, w, h, cfg.render))]
                 row[s] = float(np.mean(scores))
         results[mode] = row
