@@ -22,6 +22,7 @@ stages:
   nerf4d:
     cmd: smaga nerf4d --params params.yaml
     deps:
+      - src/smaga/runtime.py
       - src/smaga/nerf4d
       - src/smaga/body
       - src/smaga/io
@@ -71,6 +72,7 @@ stages:
   train_smad:
     cmd: smaga train-smad --params params.yaml
     deps:
+      - src/smaga/runtime.py
       - src/smaga/smad
       - src/smaga/graph
       - src/smaga/body
@@ -93,6 +95,7 @@ stages:
   train_lbs:
     cmd: smaga train-lbs --params params.yaml
     deps:
+      - src/smaga/runtime.py
       - src/smaga/lbs
       - src/smaga/render
       - src/smaga/body

@@ -11,6 +11,7 @@ stages:
       wdir: ../..
       cmd: smaga ablate --params params.yaml ablations.row=${key}
       deps:
+        - src/smaga/runtime.py
         - src/smaga/ablations/config.py
         - src/smaga/ablations/rows.py
         - src/smaga/ablations/stage.py

@@ -15,6 +15,7 @@ from typing import Callable
 
 from smaga.config import SmagaConfig, compose, conf_dir, load_params, to_yaml, validate
 from smaga.errors import SmagaError
+from smaga.runtime import configure_torch
 
 # verb -> "module:function" taking a SmagaConfig; imported only when the verb runs.
 STAGES: dict[str, str] = {
@@ -44,9 +45,7 @@ def _resolve(target: str) -> Callable:
 
 def run_stage(verb: str, cfg: SmagaConfig) -> None:
     """Run one stage on a validated config (also the entry point the tests use)."""
-    import torch
-
-    torch.set_num_threads(cfg.threads)
+    configure_torch(cfg.threads, cfg.device)
     start = time.perf_counter()
     _resolve(STAGES[verb])(cfg)
     print(f"smaga {verb}: done in {time.perf_counter() - start:.1f} s", file=sys.stderr)

@@ -36,12 +36,14 @@ def headroom(args: argparse.Namespace) -> None:
 
     from smaga.bench.headroom import run
     from smaga.config import compose
+    from smaga.runtime import configure_torch
 
     if args.epochs <= 0 or args.k <= 0 or args.threads <= 0:
         raise SmagaError("bench headroom: --epochs, --k and --threads must be positive")
-    torch.set_num_threads(args.threads)
+    cfg = compose(args.overrides)
+    configure_torch(args.threads, cfg.device)
     torch.manual_seed(0)
-    res = run(compose(args.overrides), [m for m in args.modes.split(",") if m], args.epochs, args.k)
+    res = run(cfg, [m for m in args.modes.split(",") if m], args.epochs, args.k)
     if args.json:
         json.dump(res, sys.stdout, indent=1)
         sys.stdout.write("\n")

@@ -25,8 +25,9 @@ def step_child(backend: str, n: int, size: int, threads: int, repeats: int, seed
 
     from smaga.bench.scenes import avatar_scene
     from smaga.render import RenderConfig, _projection, render
+    from smaga.runtime import configure_torch
 
-    torch.set_num_threads(threads)
+    configure_torch(threads, "cpu")  # the kernels the stages train with
     sc = avatar_scene(n, size, seed=seed)
     target = torch.rand(size, size, 3, generator=torch.Generator().manual_seed(seed + 1))
     cfg = RenderConfig(backend=backend)
