@@ -19,9 +19,11 @@ from .lbs.conftest import make_ball_root
 def torch_state():
     """Restore the process-wide thread count and deterministic flag after the test."""
     threads, flag = torch.get_num_threads(), torch.are_deterministic_algorithms_enabled()
+    fill = torch.utils.deterministic.fill_uninitialized_memory
     yield
     torch.set_num_threads(threads)
     torch.use_deterministic_algorithms(flag)
+    torch.utils.deterministic.fill_uninitialized_memory = fill
 
 
 def _gather_grad(table: torch.Tensor, idx: torch.Tensor, w: torch.Tensor) -> torch.Tensor:
@@ -35,6 +37,7 @@ def test_gather_backward_repeats_with_two_threads(torch_state):
     # field's voxel corners); without deterministic kernels two threads add the duplicates in varying order
     configure_torch(2, "cpu")
     assert torch.get_num_threads() == 2 and torch.are_deterministic_algorithms_enabled()
+    assert not torch.utils.deterministic.fill_uninitialized_memory  # a debugging aid that only costs time
     g = torch.Generator().manual_seed(0)
     table = torch.randn(40_000, 31, generator=g)
     idx = torch.randint(0, 40_000, (200_000,), generator=g)
