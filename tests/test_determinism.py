@@ -48,6 +48,8 @@ def test_gather_backward_repeats_with_two_threads(torch_state):
 
 
 def test_lbs_stage_repeats_with_two_threads(ball_subject: Path, tmp_path: Path, torch_state):
+    # a whole two-thread stage run repeats (frame order, densification, checkpoint); the ball's gathers are too
+    # small to show the thread-order sums, which the test above catches
     overrides = ["profile=tiny", "subject.name=ball", "threads=2", "lbs.train.iterations=40",
                  "lbs.train.log_every=1", "lbs.render_splits=[train]"]
     runs = []
