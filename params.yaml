@@ -115,6 +115,7 @@ nerf4d:
   views_per_batch: 16
   samples: 24
   bg_fraction: 0.2
+  pixel_jitter: false
   lr: 0.02
   lr_final_ratio: 0.05
   w_rgb: 1.0

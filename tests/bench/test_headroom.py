@@ -7,7 +7,7 @@ import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from smaga.bench.headroom import Appearance, SurfaceMotion, fit, kabsch, mix, run
+from smaga.bench.headroom import Appearance, SurfaceMotion, fit, kabsch, mix, node_errors, parse_mode, run
 from smaga.config import compose
 from smaga.errors import SmagaError
 from tests.conftest import look_at_camera
@@ -52,6 +52,27 @@ def test_modes_mix_node_groups():
     assert mix("gt_garment", model, gt, garment)[:, 0].tolist() == [0.0, 1.0, 0.0]
     with pytest.raises(SmagaError, match="unknown mode 'gt_hair'"):
         mix("gt_hair", model, gt, garment)
+
+
+def test_a_share_moves_the_group_part_of_the_way_and_the_errors_shrink_with_it():
+    gen = torch.Generator().manual_seed(0)
+    model, gt = torch.randn(6, 3, generator=gen), torch.randn(6, 3, generator=gen)
+    garment = torch.tensor([True, True, True, False, False, False])
+    half = mix("gt_garment@0.25", model, gt, garment)
+    torch.testing.assert_close(half[:3], 0.75 * model[:3] + 0.25 * gt[:3])
+    torch.testing.assert_close(half[3:], model[3:])
+    torch.testing.assert_close(mix("gt_body@1", model, gt, garment), mix("gt_body", model, gt, garment))
+    full = node_errors([model], [gt], garment)
+    part = node_errors([half], [gt], garment)
+    assert part["garment_mm"] == pytest.approx(0.75 * full["garment_mm"], rel=1e-5)
+    assert part["body_mm"] == pytest.approx(full["body_mm"], rel=1e-6)
+    # a median over frames and nodes, in millimetres
+    two = node_errors([gt + torch.tensor([0.001, 0.0, 0.0]), gt + torch.tensor([0.0, 0.003, 0.0])], [gt, gt], garment)
+    assert two["garment_mm"] == pytest.approx(1.0, rel=1e-4) and two["body_mm"] == pytest.approx(1.0, rel=1e-4)
+    assert parse_mode("model") == ("model", 1.0) and parse_mode("gt@0.5") == ("gt", 0.5)
+    for bad in ("gt@0", "gt@1.5", "gt@half", "gt@"):
+        with pytest.raises(SmagaError, match="share after '@'"):
+            parse_mode(bad)
 
 
 def test_the_refit_recovers_the_colours_of_a_target_rendered_with_them():

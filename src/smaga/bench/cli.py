@@ -22,7 +22,7 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--seed", type=int, default=0, help="scene seed")
     r.add_argument("--json", action="store_true", help="print one JSON list instead of a table")
     h = sub.add_parser("headroom", help="a trained SMAD model's nodes on the ground-truth motion (synthetic subjects)")
-    h.add_argument("--modes", default="model,gt,gt_body,gt_garment", help="motions scored, comma-separated")
+    h.add_argument("--modes", default="model,gt,gt_body,gt_garment", help="motions scored, comma-separated; MODE@s moves the nodes the share s toward the ground truth")
     h.add_argument("--epochs", type=int, default=6, help="appearance refit passes over the training frames")
     h.add_argument("--k", type=int, default=8, help="ground-truth vertices each node follows")
     h.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
@@ -34,7 +34,7 @@ def _parser() -> argparse.ArgumentParser:
 def headroom(args: argparse.Namespace) -> None:
     import torch
 
-    from smaga.bench.headroom import run
+    from smaga.bench.headroom import SPLITS, run
     from smaga.config import compose
     from smaga.runtime import configure_torch
 
@@ -49,12 +49,14 @@ def headroom(args: argparse.Namespace) -> None:
         sys.stdout.write("\n")
         return
     nodes = res.pop("nodes")
-    print(f"{int(nodes['total'])} nodes, {int(nodes['garment'])} on the garment; PSNR (dB), difference to `model`")
+    print(f"{int(nodes['total'])} nodes, {int(nodes['garment'])} on the garment; PSNR (dB), difference to `model`; "
+          "median node error on test_pose (mm)")
     base = res.get("model")
     for mode, row in res.items():
-        cells = [f"{s} {v:6.2f}" + (f" ({v - base[s]:+.2f})" if base and mode != "model" else "")
-                 for s, v in row.items() if s != "train_l1"]
-        print(f"{mode:>10}: " + "  ".join(cells))
+        cells = [f"{s} {row[s]:6.2f}" + (f" ({row[s] - base[s]:+.2f})" if base and mode != "model" else "")
+                 for s in SPLITS if s in row]
+        g, b = (row.get(f"test_pose_{k}_mm", float("nan")) for k in ("garment", "body"))
+        print(f"{mode:>15}: " + "  ".join(cells) + f"  | garment {g:5.1f} body {b:5.1f}")
 
 
 def main(argv: list[str]) -> None:

@@ -11,6 +11,10 @@ optimiser and steps for every mode), so the modes differ only in the motion. Mod
   gt_body     body nodes on the ground truth, garment nodes as the model moves them
   gt_garment  garment nodes on the ground truth, body nodes as the model moves them
 
+A suffix `@s` (0 < s <= 1, e.g. `gt_garment@0.5`) moves the mode's nodes only the share s of the way from the
+model's position to the ground truth's: how the PSNR grows as a deformer's error shrinks. Every row also
+reports the median distance of the garment and body nodes from the ground-truth motion per split (mm).
+
 A node is a garment node when its nearest ground-truth vertex at the canonical frame is a garment vertex.
 Orientations are the model's in every mode. See docs/smad.md ("Headroom").
 """
@@ -70,17 +74,38 @@ class SurfaceMotion:
         return np.einsum("mij,mj->mi", R, self.x0) + t
 
 
+def parse_mode(mode: str) -> tuple[str, float]:
+    """'gt_garment@0.5' -> ('gt_garment', 0.5); a mode without a share moves its nodes the whole way (1.0)."""
+    name, at, share = mode.partition("@")
+    if name not in MODES:
+        raise SmagaError(f"bench headroom: unknown mode '{name}' (one of {', '.join(MODES)})")
+    try:
+        s = float(share) if at else 1.0
+    except ValueError:
+        s = float("nan")
+    if not 0.0 < s <= 1.0:
+        raise SmagaError(f"bench headroom: mode '{mode}': the share after '@' must be a number in (0, 1]")
+    return name, s
+
+
 def mix(mode: str, model: Tensor, gt: Tensor, garment: Tensor) -> Tensor:
     """The node positions [M, 3] a mode scores: the model's, the ground truth's, or one per node group."""
-    if mode == "model":
+    name, share = parse_mode(mode)
+    toward = model + share * (gt - model)
+    if name == "model":
         return model
-    if mode == "gt":
-        return gt
-    if mode == "gt_body":
-        return torch.where(garment[:, None], model, gt)
-    if mode == "gt_garment":
-        return torch.where(garment[:, None], gt, model)
-    raise SmagaError(f"bench headroom: unknown mode '{mode}' (one of {', '.join(MODES)})")
+    if name == "gt":
+        return toward
+    if name == "gt_body":
+        return torch.where(garment[:, None], model, toward)
+    return torch.where(garment[:, None], toward, model)  # gt_garment
+
+
+def node_errors(pos: list[Tensor], gt: list[Tensor], garment: Tensor) -> dict[str, float]:
+    """Median distance (mm) of the garment and the body nodes from the ground-truth motion over frames."""
+    d = torch.stack([(p - g).norm(dim=1) for p, g in zip(pos, gt)]) * 1000.0  # [F, M]
+    med = lambda x: float(x.median()) if x.numel() else float("nan")  # noqa: E731
+    return {"garment_mm": med(d[:, garment]), "body_mm": med(d[:, ~garment])}
 
 
 class Appearance(torch.nn.Module):
@@ -131,9 +156,8 @@ def run(cfg: SmagaConfig, modes: list[str], epochs: int, k: int = 8) -> dict[str
     from smaga.smad.rollout import rollout, rollout_sequence
     from smaga.smad.stage import train_clips
 
-    unknown = [m for m in modes if m not in MODES]
-    if unknown:  # before any work: the same message as `mix`
-        raise SmagaError(f"bench headroom: unknown mode '{unknown[0]}' (one of {', '.join(MODES)})")
+    for m in modes:  # before any work
+        parse_mode(m)
     name = cfg.subject.name
     subject = PreparedSubject(cfg.paths.prepared(name))
     _check_gt(subject)
@@ -176,6 +200,10 @@ def run(cfg: SmagaConfig, modes: list[str], epochs: int, k: int = 8) -> dict[str
         with torch.no_grad():
             for s in splits:
                 _, w, h = views[s]
+                ts = [t for t, *_ in views[s][0]]
+                errors = node_errors([mix(mode, rolled[t][0], gt_pos[t], garment) for t in ts],
+                                     [gt_pos[t] for t in ts], garment)
+                row |= {f"{s}_{k}": v for k, v in errors.items()}
                 scores = [psnr(im.clamp(0, 1).numpy(), tgt.numpy()[c])
                           for means, quats, vm, K, tgt in frames_of(s)
                           for c, im in enumerate(app.render(means, quats, vm, K, w, h, cfg.render))]

@@ -45,6 +45,10 @@ class NeRF4DConfig:
     views_per_batch: int = 16  # frames per iteration (rays split evenly between them)
     samples: int = 24  # samples per ray between the hull's near and far depth
     bg_fraction: float = 0.2  # share of rays from pixels inside the hull's footprint but outside the mask
+    # each training ray through a uniform random point of its pixel instead of its centre: the frames and masks
+    # are pixel averages (anti-aliased), which a sharp surface matches in expectation only over the pixel's area;
+    # through the centres the fit needs a fuzzy halo for the partial alpha of every silhouette pixel
+    pixel_jitter: bool = False
     # optimisation
     lr: float = 0.02
     lr_final_ratio: float = 0.05  # cosine decay to lr * this

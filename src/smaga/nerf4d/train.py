@@ -50,6 +50,17 @@ def pixel_dirs(cam: Camera) -> tuple[torch.Tensor, torch.Tensor]:
     return torch.as_tensor(-R.T @ t, dtype=torch.float32), torch.as_tensor(pix @ R, dtype=torch.float32)
 
 
+def pixel_steps(cam: Camera) -> torch.Tensor:
+    """[2, 3] change of `pixel_dirs`' world direction per pixel along u and along v (camera depth unchanged)."""
+    return torch.as_tensor(np.linalg.inv(cam.K)[:, :2].T @ cam.w2c[:3, :3], dtype=torch.float32)
+
+
+def jitter_dirs(d: torch.Tensor, steps: torch.Tensor, gen: torch.Generator) -> torch.Tensor:
+    """Directions [Vb, R, 3] moved to a uniform random point of their pixel; steps [Vb, 2, 3] from `pixel_steps`."""
+    j = (torch.rand(*d.shape[:2], 2, generator=gen) - 0.5).to(d)
+    return d + j[..., :1] * steps[:, None, 0] + j[..., 1:] * steps[:, None, 1]
+
+
 def load_views(subject: PreparedSubject, warp: SkeletonWarp, cameras: list[str]) -> Views:
     """Every (camera, frame) of the training split, frames in the warp's order."""
     all_cams = subject.cameras()
@@ -212,6 +223,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
     refinements = [{"iteration": 0.0, "voxels": float(occ.sum()), "mean_range": mean_range(near, far)}]
     prune_at = prune_iterations(cfg)
     times = torch.unique(torch.linspace(0, len(views) - 1, max(cfg.hull_prune_times, 1)).round().long())
+    steps = torch.stack([pixel_steps(c) for c in views.cams]).to(views.dirs.device)  # [V, 2, 3]
     bar = tqdm(range(cfg.iterations), desc="nerf4d", unit="it", mininterval=2.0)
     for it in bar:
         if it in prune_at and it > 0:
@@ -225,6 +237,8 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
             g["lr"] = cfg.lr * (cfg.lr_final_ratio + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
         vids, pix = sample_rays(fg, bg, cfg, gen)
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
+        if cfg.pixel_jitter:
+            d = jitter_dirs(d, steps[vids.to(steps.device)], gen)
         out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[vids.to(views.times.device)], cfg.samples,
                           generator=gen)
         terms = losses(model, out, rgb, mask, cfg, frac, deform_weights(out["x_sk"], warp, cfg))
