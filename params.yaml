@@ -147,6 +147,8 @@ distill:
   surface_samples: 48
   carve_margin: 0.03
   carve_fraction: 0.5
+  silhouette_fraction: 0.95
+  silhouette_dilate_px: 1
   n_gaussians: 20000
   template_gaussians: 20000
   opacity: 0.1

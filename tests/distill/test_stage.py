@@ -10,6 +10,7 @@ from smaga.cli import run_stage
 from smaga.config import compose
 from smaga.errors import SmagaError
 from smaga.io.ply import read_ply
+from smaga.io.subject import PreparedSubject
 from tests.nerf4d.ball import RADIUS, ball_centre, make_spinning_ball
 
 
@@ -78,3 +79,43 @@ def test_nerf4d_hull_refinement_shrinks_the_hull_and_keeps_the_ball(tmp_path):
     assert [s["iteration"] for s in steps] == [0.0, 60.0]
     assert steps[1]["voxels"] < steps[0]["voxels"]
     assert m["hull_voxels"] == steps[1]["voxels"] and m["silhouette_iou_mean"] > 0.8
+
+
+def test_silhouette_test_keeps_the_ball_and_drops_points_beside_it(pgi_run):
+    import torch
+
+    from smaga.distill.silhouette import silhouette_consistent
+    from smaga.nerf4d.model import load_checkpoint
+
+    root, subject, _ = pgi_run
+    _, _, _, meta = load_checkpoint(root / "models" / "nerf4d" / "ball" / "checkpoint.pt")
+    pixel = 2 * 3.0 * math.tan(math.radians(20)) / 40  # metres per pixel at the ball (conftest's cameras)
+    dirs = np.array([[1.0, 0, 0], [0, 1.0, 0], [-0.6, 0.8, 0], [0, 0, 1.0], [0, 0, -1.0]])
+    radii = np.array([0.0, RADIUS - 1.5 * pixel, RADIUS + 2.5 * pixel, 2 * RADIUS])
+    x = ball_centre(subject) + (radii[:, None, None] * dirs[None]).reshape(-1, 3)
+    keep = silhouette_consistent(torch.as_tensor(x, dtype=torch.float32), PreparedSubject(subject), meta,
+                                 fraction=1.0, dilate_px=0).numpy().reshape(len(radii), len(dirs))
+    assert keep[:2].all()  # the ball's inside is in every mask
+    assert not keep[2:].any()  # a point beside it leaves the silhouette in the views that see it at the rim
+    # a lenient share keeps what only a few views rule out; a wide dilation keeps what is a pixel out
+    loose = silhouette_consistent(torch.as_tensor(x, dtype=torch.float32), PreparedSubject(subject), meta,
+                                  fraction=1.0, dilate_px=4).numpy().reshape(len(radii), len(dirs))
+    assert loose[2].all() and not loose[3].any()
+
+
+def test_distill_drops_voxels_outside_the_silhouettes(pgi_run, tmp_path):
+    import shutil
+
+    root, _, _ = pgi_run
+    metrics = {}
+    for name, fraction in (("off", 0.0), ("strict", 1.0)):
+        dest = tmp_path / name
+        for part in ("data/prepared", "models/nerf4d"):
+            shutil.copytree(root / part, dest / part)
+        cfg = compose([f"paths.root={dest}", "subject.name=ball", "profile=tiny",
+                       f"distill.silhouette_fraction={fraction}", "distill.silhouette_dilate_px=0"])
+        run_stage("distill", cfg)
+        metrics[name] = json.loads((dest / "data" / "canonical" / "ball" / "pgi_metrics.json").read_text())
+    off, strict = metrics["off"], metrics["strict"]
+    assert off["outside_voxels"] == 0 and strict["outside_voxels"] > 0
+    assert strict["surviving_voxels"] + strict["outside_voxels"] == off["surviving_voxels"]

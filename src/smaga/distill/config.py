@@ -25,6 +25,11 @@ class DistillConfig:
     # 0.5 since the residual is held small (session 5): with a right warp, 0.2 cut the skirt's hem
     carve_margin: float = 0.03
     carve_fraction: float = 0.5
+    # silhouette consistency (smaga.distill.silhouette): drop voxels that project inside the masks, dilated by
+    # silhouette_dilate_px, in fewer than silhouette_fraction of the training views; 0 disables. 0.95 / 1 px
+    # raised precision by 0.06-0.08 on every preset for at most 0.007 of coverage (docs/pgi.md, session 9)
+    silhouette_fraction: float = 0.95
+    silhouette_dilate_px: int = 1
     n_gaussians: int = 20000  # at most this many canonical Gaussians (voxel-grid clustering)
     template_gaussians: int = 20000  # Gaussians sampled on the body surface for template.ply
     opacity: float = 0.1  # initial opacity of every Gaussian (3DGS's usual start)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -21,6 +22,7 @@ from smaga.distill.config import DistillConfig
 from smaga.distill.carve import carve_votes, carved
 from smaga.distill.depth import RayDepths, ray_depths
 from smaga.distill.depth_error import depth_metrics, signed_depth_errors
+from smaga.distill.silhouette import silhouette_consistent
 from smaga.distill.grid import (
     cluster_means,
     frame_samples,
@@ -53,12 +55,15 @@ def near_surface(x: np.ndarray, surface: np.ndarray, band: float) -> np.ndarray:
 
 
 def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig,
-                      device: str = "cpu", rays: RayDepths | None = None) -> dict[str, np.ndarray]:
+                      device: str = "cpu", rays: RayDepths | None = None,
+                      consistent: Callable[[torch.Tensor], torch.Tensor] | None = None) -> dict[str, np.ndarray]:
     """Canonical Gaussians of a trained model: means [K, 3], rgb [K, 3], scale [K] (isotropic, metres).
 
     rays: the training rays' termination points and depth maps; with c.surface_band > 0, thresholded voxels
     farther than the band from all the points are dropped, and with c.carve_margin > 0 those that enough views
     see through (smaga.distill.carve).
+    consistent: canonical points [N, 3] -> [N] bool, the silhouette test (smaga.distill.silhouette); voxels
+    it rejects are dropped. None: no test.
     """
     hi = hull.lo + np.asarray(hull.shape) * hull.voxel
     grid = Grid.around(hull.lo, hi, c.grid_resolution)
@@ -78,11 +83,17 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
         keep &= ~drop
         n_carved = int(drop.sum())
         model = model.to(device)
+    n_outside = 0
+    if consistent is not None and keep.any():
+        drop = np.flatnonzero(keep)[~consistent(x[keep]).numpy()]
+        keep[drop] = False
+        n_outside = len(drop)
     if not keep.any():
         raise SmagaError(
             f"distill: no voxel has time-averaged density above {c.threshold}/m (max {float(density.max()):.1f}/m)"
-            f" within {c.surface_band} m of a ray's termination point and not carved ({n_carved} carved); lower "
-            "distill.threshold, widen distill.surface_band, raise distill.carve_fraction or train the 4D NeRF longer"
+            f" within {c.surface_band} m of a ray's termination point, not carved ({n_carved} carved) and inside the"
+            f" silhouettes ({n_outside} outside); lower distill.threshold, widen distill.surface_band, raise"
+            " distill.carve_fraction, lower distill.silhouette_fraction or train the 4D NeRF longer"
         )
     pts, w = x[keep], density[keep]
     with torch.no_grad():  # colour of the canonical frame (view 0): the pose the Gaussians are placed in
@@ -92,7 +103,7 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     means = cluster_means(pts.numpy().astype(np.float64), labels, wn)
     colours = cluster_means(rgb.numpy().astype(np.float64), labels, wn)
     return {"means": means, "rgb": colours, "scale": knn_scale(means), "voxels": np.asarray(int(keep.sum())),
-            "carved": np.asarray(n_carved)}
+            "carved": np.asarray(n_carved), "outside": np.asarray(n_outside)}
 
 
 def template_gaussians(subject: PreparedSubject, frame: int, c: DistillConfig, seed: int) -> dict[str, np.ndarray]:
@@ -149,7 +160,11 @@ def run(cfg: SmagaConfig) -> None:
     if c.surface_band > 0 or c.carve_margin > 0:
         views = frame_samples(len(meta["frames"]) * len(meta["cameras"]), c.surface_frames)
         rays = ray_depths(model, subject, meta, hull, hull_occ, views, c.surface_samples)
-    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays)
+    consistent = None
+    if c.silhouette_fraction > 0:
+        def consistent(x: torch.Tensor) -> torch.Tensor:
+            return silhouette_consistent(x, subject, meta, c.silhouette_fraction, c.silhouette_dilate_px)
+    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays, consistent)
     has_gt = subject.has_gt()
     template = template_gaussians(subject, frame, c, cfg.seed) if has_gt else None
     out = cfg.paths.canonical(subject.name)
@@ -159,7 +174,8 @@ def run(cfg: SmagaConfig) -> None:
         if template is not None:
             write_gaussians(tmp / "template.ply", template, c.opacity)
         summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]),
-                   "carved_voxels": int(pgi["carved"]), "canonical_frame": frame}
+                   "carved_voxels": int(pgi["carved"]), "outside_voxels": int(pgi["outside"]),
+                   "canonical_frame": frame}
         if template is not None:
             summary |= pgi_metrics(subject, frame, pgi["means"], template["means"], c.eval_radius, cfg.seed)
             summary |= {"silhouette_iou": _nerf_iou(nerf_dir), "radius": c.eval_radius,
