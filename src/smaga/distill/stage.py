@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 from collections.abc import Callable
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -22,7 +23,6 @@ from smaga.distill.config import DistillConfig
 from smaga.distill.carve import carve_votes, carved
 from smaga.distill.depth import RayDepths, ray_depths
 from smaga.distill.depth_error import depth_metrics, signed_depth_errors
-from smaga.distill.silhouette import silhouette_consistent
 from smaga.distill.grid import (
     cluster_means,
     frame_samples,
@@ -31,6 +31,7 @@ from smaga.distill.grid import (
     time_averaged_density,
     voxel_clusters,
 )
+from smaga.distill.silhouette import silhouette_consistent
 from smaga.distill.surface import coverage, dense_surface, precision, sample_surface
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
@@ -160,10 +161,8 @@ def run(cfg: SmagaConfig) -> None:
     if c.surface_band > 0 or c.carve_margin > 0:
         views = frame_samples(len(meta["frames"]) * len(meta["cameras"]), c.surface_frames)
         rays = ray_depths(model, subject, meta, hull, hull_occ, views, c.surface_samples)
-    consistent = None
-    if c.silhouette_fraction > 0:
-        def consistent(x: torch.Tensor) -> torch.Tensor:
-            return silhouette_consistent(x, subject, meta, c.silhouette_fraction, c.silhouette_dilate_px)
+    consistent = (partial(silhouette_consistent, subject=subject, meta=meta, fraction=c.silhouette_fraction,
+                          dilate_px=c.silhouette_dilate_px) if c.silhouette_fraction > 0 else None)
     pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays, consistent)
     has_gt = subject.has_gt()
     template = template_gaussians(subject, frame, c, cfg.seed) if has_gt else None
