@@ -62,12 +62,19 @@ def test_bench_headroom_scores_the_trained_model(tiny_repo):
 
     repo, env = tiny_repo
     out = sh_ok([sys.executable, "-m", "smaga.cli", "bench", "headroom", "--epochs", "1", "--threads", "1", "--json",
-                 "--modes", "model,gt", "profile=tiny", f"paths.root={repo}"], repo, env)
+                 "--modes", "model,gt,gt_garment@0.5", "profile=tiny", f"paths.root={repo}"], repo, env)
     res = json.JSONDecoder().raw_decode(out[out.index("{"):])[0]
-    assert set(res) == {"model", "gt", "nodes"} and 0 < res["nodes"]["garment"] < res["nodes"]["total"]
-    for mode in ("model", "gt"):
-        assert set(res[mode]) == {"train_l1", "train", "test_pose", "test_view", "ood"}
-        assert all(10 < res[mode][s] < 80 for s in ("train", "test_pose", "test_view", "ood")), res
+    assert set(res) == {"model", "gt", "gt_garment@0.5", "nodes"}
+    assert 0 < res["nodes"]["garment"] < res["nodes"]["total"]
+    splits = ("train", "test_pose", "test_view", "ood")
+    for mode in ("model", "gt", "gt_garment@0.5"):
+        errors = {f"{s}_{g}_mm" for s in splits for g in ("garment", "body")}
+        assert set(res[mode]) == {"train_l1", *splits, *errors}
+        assert all(10 < res[mode][s] < 80 for s in splits), res
+    for s in splits:  # the ground truth has no error; halfway to it, half the model's
+        assert res["gt"][f"{s}_garment_mm"] == 0 and res["gt"][f"{s}_body_mm"] == 0
+        assert res["gt_garment@0.5"][f"{s}_garment_mm"] == pytest.approx(0.5 * res["model"][f"{s}_garment_mm"], rel=1e-3)
+        assert res["gt_garment@0.5"][f"{s}_body_mm"] == res["model"][f"{s}_body_mm"]
 
 
 def _edit_params(repo: Path, edit) -> None:
