@@ -84,22 +84,26 @@ def test_nerf4d_hull_refinement_shrinks_the_hull_and_keeps_the_ball(tmp_path):
 def test_silhouette_test_keeps_the_ball_and_drops_points_beside_it(pgi_run):
     import torch
 
+    from smaga.distill.depth import warp_of
     from smaga.distill.silhouette import silhouette_consistent
     from smaga.nerf4d.model import load_checkpoint
+    from smaga.nerf4d.train import load_views
 
     root, subject, _ = pgi_run
     _, _, _, meta = load_checkpoint(root / "models" / "nerf4d" / "ball" / "checkpoint.pt")
+    warp = warp_of(PreparedSubject(subject), meta)
+    views = load_views(PreparedSubject(subject), warp, list(meta["cameras"]))
     pixel = 2 * 3.0 * math.tan(math.radians(20)) / 40  # metres per pixel at the ball (conftest's cameras)
     dirs = np.array([[1.0, 0, 0], [0, 1.0, 0], [-0.6, 0.8, 0], [0, 0, 1.0], [0, 0, -1.0]])
     radii = np.array([0.0, RADIUS - 1.5 * pixel, RADIUS + 2.5 * pixel, 2 * RADIUS])
     x = ball_centre(subject) + (radii[:, None, None] * dirs[None]).reshape(-1, 3)
-    keep = silhouette_consistent(torch.as_tensor(x, dtype=torch.float32), PreparedSubject(subject), meta,
-                                 fraction=1.0, dilate_px=0).numpy().reshape(len(radii), len(dirs))
+    keep = silhouette_consistent(torch.as_tensor(x, dtype=torch.float32), warp, views, fraction=1.0,
+                                 dilate_px=0).numpy().reshape(len(radii), len(dirs))
     assert keep[:2].all()  # the ball's inside is in every mask
     assert not keep[2:].any()  # a point beside it leaves the silhouette in the views that see it at the rim
     # a lenient share keeps what only a few views rule out; a wide dilation keeps what is a pixel out
-    loose = silhouette_consistent(torch.as_tensor(x, dtype=torch.float32), PreparedSubject(subject), meta,
-                                  fraction=1.0, dilate_px=4).numpy().reshape(len(radii), len(dirs))
+    loose = silhouette_consistent(torch.as_tensor(x, dtype=torch.float32), warp, views, fraction=1.0,
+                                  dilate_px=4).numpy().reshape(len(radii), len(dirs))
     assert loose[2].all() and not loose[3].any()
 
 

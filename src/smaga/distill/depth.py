@@ -18,7 +18,7 @@ import torch
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.model import NeRF4D, render_rays
-from smaga.nerf4d.train import Views, gather_rays, load_views, view_ranges
+from smaga.nerf4d.train import Views, gather_rays, view_ranges
 from smaga.nerf4d.warp import SkeletonWarp
 
 
@@ -55,17 +55,17 @@ def select_views(allv: Views, used: list[int]) -> Views:
 
 
 @torch.no_grad()
-def ray_depths(model: NeRF4D, subject: PreparedSubject, meta: dict, hull: Grid, hull_occ: torch.Tensor,
+def ray_depths(model: NeRF4D, warp: SkeletonWarp, train_views: Views, hull: Grid, hull_occ: torch.Tensor,
                views_used: torch.Tensor, samples: int, chunk: int = 16384) -> RayDepths:
     """Render every hull-covered pixel of the given training views: termination points and depth maps.
 
     Args:
-        views_used: [K] indices into the checkpoint's (camera, frame) training views.
+        warp, train_views: the checkpoint's skeleton warp (`warp_of`) and its (camera, frame) training views.
+        views_used: [K] indices into train_views.
         samples: mid-point samples per ray between the hull's near and far depth.
     """
     assert views_used.ndim == 1, f"views_used {tuple(views_used.shape)} != [K]"
-    warp = warp_of(subject, meta)
-    views = select_views(load_views(subject, warp, list(meta["cameras"])), views_used.tolist())
+    views = select_views(train_views, views_used.tolist())
     near, far = view_ranges(warp, views, hull, hull_occ)
     depth = torch.full(near.shape, float("inf"))
     out = []

@@ -10,19 +10,16 @@ from __future__ import annotations
 
 import torch
 
-from smaga.distill.depth import warp_of
-from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.hull import carve
-from smaga.nerf4d.train import load_views
+from smaga.nerf4d.train import Views
+from smaga.nerf4d.warp import SkeletonWarp
 
 
-def silhouette_consistent(x: torch.Tensor, subject: PreparedSubject, meta: dict, fraction: float,
+def silhouette_consistent(x: torch.Tensor, warp: SkeletonWarp, views: Views, fraction: float,
                           dilate_px: int) -> torch.Tensor:
     """[N] bool: canonical points [N, 3] that project inside the dilated mask in at least `fraction` of the
-    checkpoint's training views, carried into each by the skeleton warp the NeRF was trained with (the hull's
-    test, `smaga.nerf4d.hull.carve`: a view whose image a point leaves cannot rule it out)."""
-    warp = warp_of(subject, meta)
-    views = load_views(subject, warp, list(meta["cameras"]))
+    training views, carried into each by the skeleton warp the NeRF was trained with (`smaga.distill.depth.warp_of`;
+    the hull's test, `smaga.nerf4d.hull.carve`: a view whose image a point leaves cannot rule it out)."""
     w = warp.canonical_weights(x)
     return carve(lambda v: warp.forward(x, int(views.times[v]), w), views.cams, views.mask.numpy(), fraction,
                  dilate_px)

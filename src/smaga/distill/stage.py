@@ -21,7 +21,7 @@ from scipy.spatial import cKDTree
 from smaga.config import SmagaConfig
 from smaga.distill.config import DistillConfig
 from smaga.distill.carve import carve_votes, carved
-from smaga.distill.depth import RayDepths, ray_depths
+from smaga.distill.depth import RayDepths, ray_depths, warp_of
 from smaga.distill.depth_error import depth_metrics, signed_depth_errors
 from smaga.distill.grid import (
     cluster_means,
@@ -39,6 +39,7 @@ from smaga.io.ply import GaussianPly, write_ply
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.model import CHECKPOINT, NeRF4D, load_checkpoint
+from smaga.nerf4d.train import load_views
 from smaga.nerf4d.stage import METRICS as NERF_METRICS
 from smaga.synth.clothed import ClothedScene
 
@@ -157,11 +158,13 @@ def run(cfg: SmagaConfig) -> None:
     model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     frame = int(meta["frames"][0])  # the canonical frame: the first training frame
+    warp = warp_of(subject, meta)
+    views = load_views(subject, warp, list(meta["cameras"]))  # loaded once for the rays and the silhouettes
     rays = None
     if c.surface_band > 0 or c.carve_margin > 0:
-        views = frame_samples(len(meta["frames"]) * len(meta["cameras"]), c.surface_frames)
-        rays = ray_depths(model, subject, meta, hull, hull_occ, views, c.surface_samples)
-    consistent = (partial(silhouette_consistent, subject=subject, meta=meta, fraction=c.silhouette_fraction,
+        used = frame_samples(len(views), c.surface_frames)
+        rays = ray_depths(model, warp, views, hull, hull_occ, used, c.surface_samples)
+    consistent = (partial(silhouette_consistent, warp=warp, views=views, fraction=c.silhouette_fraction,
                           dilate_px=c.silhouette_dilate_px) if c.silhouette_fraction > 0 else None)
     pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays, consistent)
     has_gt = subject.has_gt()

@@ -223,7 +223,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
     refinements = [{"iteration": 0.0, "voxels": float(occ.sum()), "mean_range": mean_range(near, far)}]
     prune_at = prune_iterations(cfg)
     times = torch.unique(torch.linspace(0, len(views) - 1, max(cfg.hull_prune_times, 1)).round().long())
-    steps = torch.stack([pixel_steps(c) for c in views.cams]).to(views.dirs.device)  # [V, 2, 3]
+    steps = torch.stack([pixel_steps(c) for c in views.cams]).to(views.dirs.device) if cfg.pixel_jitter else None
     bar = tqdm(range(cfg.iterations), desc="nerf4d", unit="it", mininterval=2.0)
     for it in bar:
         if it in prune_at and it > 0:
@@ -237,7 +237,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
             g["lr"] = cfg.lr * (cfg.lr_final_ratio + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
         vids, pix = sample_rays(fg, bg, cfg, gen)
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
-        if cfg.pixel_jitter:
+        if steps is not None:  # [V, 2, 3]
             d = jitter_dirs(d, steps[vids.to(steps.device)], gen)
         out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[vids.to(views.times.device)], cfg.samples,
                           generator=gen)
