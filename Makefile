@@ -6,7 +6,7 @@ BIN := $(VENV)/bin
 STAMP := $(VENV)/.smaga-setup
 PYTEST_ARGS ?=
 
-.PHONY: help setup browser run ablations test test-slow params check-params clean-outputs
+.PHONY: help setup browser run ablations presets test test-slow params check-params clean-outputs
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | expand -t 18
@@ -26,6 +26,9 @@ run: setup ## the full pipeline on the embedded default subject (dvc repro)
 
 ablations: setup ## the paper's ablation tables: one cached DVC stage per row, then reports/ablations/
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro pipelines/ablations/dvc.yaml
+
+presets: setup ## every preset of presets.subjects through the pipeline, then reports/presets/ (after make run)
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro pipelines/presets/dvc.yaml
 
 test: setup ## the test suite (slow tests excluded)
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/pytest -q -m "not slow" $(PYTEST_ARGS)

@@ -402,3 +402,101 @@ ablations:
     graph:
       n_nodes: 1000
   split: test_pose
+presets:
+  subjects:
+    skirt_short:
+      name: skirt_short
+      kind: synthetic
+      phenotype:
+        gender: 0.0
+        age: 0.3
+        muscle: 0.4
+        weight: 0.4
+        height: 0.4
+        proportions: 0.5
+      garment:
+        kind: skirt
+        length: 0.3
+        flare: 1.5
+        stretch_compliance: 1.0e-07
+        bend_compliance: 0.0001
+        shear_compliance: 0.0001
+        damping: 0.03
+        mass_per_area: 0.25
+        tether_compliance: 0.0
+        clearance: 0.012
+        thickness: 0.008
+        preroll: 2.0
+      motion:
+        train:
+        - walk
+        - dance_a
+        test_pose:
+        - dance_b
+        ood:
+        - run
+        ood_speed: 1.0
+    dress:
+      name: dress
+      kind: synthetic
+      phenotype:
+        gender: 1.0
+        age: 0.5
+        muscle: 0.5
+        weight: 0.6
+        height: 0.6
+        proportions: 0.5
+      garment:
+        kind: dress
+        length: 0.7
+        flare: 2.2
+        stretch_compliance: 1.0e-07
+        bend_compliance: 0.01
+        shear_compliance: 0.0003
+        damping: 0.01
+        mass_per_area: 0.15
+        tether_compliance: 0.0
+        clearance: 0.012
+        thickness: 0.008
+        preroll: 2.0
+      motion:
+        train:
+        - dance_a
+        - dance_b
+        test_pose:
+        - walk
+        ood:
+        - spinkick
+        ood_speed: 1.0
+    tight:
+      name: tight
+      kind: synthetic
+      phenotype:
+        gender: 0.5
+        age: 0.5
+        muscle: 0.6
+        weight: 0.4
+        height: 0.5
+        proportions: 0.5
+      garment:
+        kind: tight
+        length: 0.25
+        flare: 1.0
+        stretch_compliance: 1.0e-08
+        bend_compliance: 1.0e-05
+        shear_compliance: 1.0e-06
+        damping: 0.5
+        mass_per_area: 0.2
+        tether_compliance: 0.1
+        clearance: 0.012
+        thickness: 0.008
+        preroll: 2.0
+      motion:
+        train:
+        - dance_a
+        - walk
+        test_pose:
+        - dance_b
+        ood:
+        - spinkick
+        ood_speed: 1.0

@@ -15,6 +15,7 @@ defaults:
   - smad: default
   - render: default
   - ablations: default
+  - presets: default
   - profile: default
   - override hydra/job_logging: stdout
 

@@ -5,6 +5,7 @@ Every stage that joins dvc.yaml is exercised here, so CI runs the full pipeline 
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -58,8 +59,6 @@ def test_dvc_repro_tiny_runs_every_stage_then_is_a_no_op(tiny_repo):
 
 def test_bench_headroom_scores_the_trained_model(tiny_repo):
     """Runs after the repro above: the tiny model's nodes on their own and on the ground-truth motion."""
-    import json
-
     repo, env = tiny_repo
     out = sh_ok([sys.executable, "-m", "smaga.cli", "bench", "headroom", "--epochs", "1", "--threads", "1", "--json",
                  "--modes", "model,gt,gt_garment@0.5", "profile=tiny", f"paths.root={repo}"], repo, env)
@@ -75,6 +74,28 @@ def test_bench_headroom_scores_the_trained_model(tiny_repo):
         assert res["gt"][f"{s}_garment_mm"] == 0 and res["gt"][f"{s}_body_mm"] == 0
         assert res["gt_garment@0.5"][f"{s}_garment_mm"] == pytest.approx(0.5 * res["model"][f"{s}_garment_mm"], rel=1e-3)
         assert res["gt_garment@0.5"][f"{s}_body_mm"] == res["model"][f"{s}_body_mm"]
+
+
+def test_presets_pipeline_runs_a_preset_through_every_stage_then_the_tables(tiny_repo):
+    """pipelines/presets/dvc.yaml on one preset (the tight control): its stages, then a table of both subjects."""
+    import pandas as pd
+
+    repo, env = tiny_repo
+    _edit_params(repo, lambda p: p["presets"].update(subjects={"tight": p["presets"]["subjects"]["tight"]}))
+    pipeline = repo / "pipelines" / "presets" / "dvc.yaml"
+    stages = yaml.safe_load(pipeline.read_text())["stages"]
+    first = sh_ok([sys.executable, "-m", "dvc", "repro", str(pipeline)], repo, env)
+    prefix = "pipelines/presets/dvc.yaml:"
+    expected = {f"{prefix}{s}@tight" for s in stages if s != "preset-tables"} | {f"{prefix}preset-tables"}
+    assert stages_ran(first) == expected, first[-2000:]  # the main subject's stages are not rerun
+    pgi = pd.read_csv(repo / "reports" / "presets" / "pgi.csv")
+    assert list(pgi["subject"]) == ["skirt_long", "tight"]
+    ours = json.loads((repo / "data" / "canonical" / "tight" / "pgi_metrics.json").read_text())
+    assert pgi.loc[1, "coverage"] == pytest.approx(ours["coverage_gaussians"])
+    methods = pd.read_csv(repo / "reports" / "presets" / "methods.csv")
+    assert set(methods["subject"]) == {"skirt_long", "tight"} and methods["control"].tolist().count(True) > 0
+    second = sh_ok([sys.executable, "-m", "dvc", "repro", str(pipeline)], repo, env)
+    assert stages_ran(second) == set(), second[-2000:]
 
 
 def _edit_params(repo: Path, edit) -> None:

@@ -4,6 +4,7 @@ Two ways to get a config:
   smaga synth subject=skirt_long profile=tiny     Hydra composes conf/ (multirun and launchers work: -m)
   smaga synth --params params.yaml [key=value]    run from a composed params file (what dvc.yaml does, so
                                                   `dvc exp run -S ...` edits reach the stage)
+  smaga synth --params params.yaml --preset dress the same on a preset of `presets.subjects` (make presets)
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ STAGES: dict[str, str] = {
     "train-smad": "smaga.smad.stage:run",
     "ablate": "smaga.ablations.stage:run",
     "ablation-tables": "smaga.ablations.tables:run",
+    "preset-tables": "smaga.presets.tables:run",
 }
 # verbs with their own argparse front end (not config driven)
 TOOLS: dict[str, str] = {
@@ -66,6 +68,14 @@ def _hydra_stage(verb: str, args: list[str]) -> None:
     app()
 
 
+def _option(args: list[str], flag: str) -> tuple[str, list[str]]:
+    """The value after `flag` and the other arguments."""
+    i = args.index(flag)
+    if i + 1 >= len(args) or args[i + 1].startswith("--"):
+        raise SmagaError(f"{flag} needs a value")
+    return args[i + 1], args[:i] + args[i + 2 :]
+
+
 def _usage() -> str:
     verbs = ", ".join(["params", *STAGES, *TOOLS])
     return f"usage: smaga <verb> [--params FILE] [overrides]\nverbs: {verbs}\n" + (__doc__ or "")
@@ -85,11 +95,11 @@ def main(argv: list[str] | None = None) -> None:
         elif verb not in STAGES:
             raise SmagaError(f"unknown verb '{verb}'; known: {', '.join(['params', *STAGES, *TOOLS])}")
         elif "--params" in args:
-            i = args.index("--params")
-            if i + 1 >= len(args):
-                raise SmagaError("--params needs a file name")
-            cfg = load_params(args[i + 1], args[:i] + args[i + 2 :])
-            run_stage(verb, cfg)
+            path, args = _option(args, "--params")
+            preset, args = _option(args, "--preset") if "--preset" in args else (None, args)
+            run_stage(verb, load_params(path, args, preset))
+        elif "--preset" in args:
+            raise SmagaError("--preset needs --params FILE (Hydra mode takes subject=NAME)")
         else:
             _hydra_stage(verb, args)
     except SmagaError as err:

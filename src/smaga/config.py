@@ -22,6 +22,7 @@ from smaga.graph.config import GraphConfig
 from smaga.lbs.config import LbsConfig
 from smaga.nerf4d.config import NeRF4DConfig
 from smaga.paths import PathsConfig
+from smaga.presets.config import PresetsConfig
 from smaga.render.config import RenderConfig
 from smaga.report.config import ReportConfig
 from smaga.smad.config import SmadConfig
@@ -54,6 +55,7 @@ class SmagaConfig:
     report: ReportConfig = field(default_factory=ReportConfig)
     render: RenderConfig = field(default_factory=RenderConfig)
     ablations: AblationsConfig = field(default_factory=AblationsConfig)
+    presets: PresetsConfig = field(default_factory=PresetsConfig)
 
 
 class ConfigError(SmagaError):
@@ -83,6 +85,10 @@ def validate(cfg: DictConfig | dict[str, Any], source: str = "config") -> SmagaC
         msg = str(err).splitlines()[0]
         raise ConfigError(f"{source}: key '{key}': {msg}") from None
     assert isinstance(obj, SmagaConfig)
+    for key, preset in obj.presets.subjects.items():  # the name is the folder every stage writes under
+        if preset.name != key:
+            raise ConfigError(f"{source}: key 'presets.subjects.{key}': subject name '{preset.name}' differs from"
+                              f" its preset key '{key}'")
     return obj
 
 
@@ -107,13 +113,22 @@ def compose(overrides: list[str] | tuple[str, ...] = ()) -> SmagaConfig:
     return validate(cfg, source=source)
 
 
-def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = ()) -> SmagaConfig:
-    """Read a composed params file (what `dvc repro` runs stages from), apply dotted overrides, validate."""
+def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (), preset: str | None = None) -> SmagaConfig:
+    """Read a composed params file (what `dvc repro` runs stages from), apply dotted overrides, validate.
+
+    preset: a key of `presets.subjects` whose subject config replaces `subject` before the overrides apply
+    (the preset pipeline, pipelines/presets/dvc.yaml).
+    """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: params file not found (run `make params`)")
     try:
         raw = OmegaConf.load(path)
+        if preset is not None:
+            known = list(OmegaConf.select(raw, "presets.subjects", default={}) or {})
+            if preset not in known:
+                raise ConfigError(f"{path}: no preset '{preset}' under presets.subjects (known: {', '.join(known) or 'none'})")
+            raw.subject = raw.presets.subjects[preset]
         if overrides:
             raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(list(overrides)))
     except OmegaConfBaseException as err:

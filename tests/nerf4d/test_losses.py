@@ -40,7 +40,7 @@ def test_late_terms_switch_on_at_their_start_fraction():
     assert abs(float(mid["binary"]) - expect_bin) < 1e-6 and float(mid["distortion"]) == 0.0
     assert abs(float(late["distortion"]) - 0.1 * float(out["distortion"].mean())) < 1e-6
     # the switched-on terms are part of the total, the rest is unchanged
-    assert abs(float(late["total"] - early["total"]) - float(late["binary"] + late["distortion"])) < 1e-5
+    assert abs(float((late["total"] - early["total"]).detach()) - float((late["binary"] + late["distortion"]).detach())) < 1e-5
 
 
 class _TwoJointWarp(SkeletonWarp):

@@ -1,0 +1,183 @@
+# Every preset of `presets.subjects` through the main pipeline's stages (`make presets`; docs/presets.md), then
+# one table of all subjects. Each stage is its dvc.yaml twin with `--preset <name>` (the preset's subject config
+# replaces `subject`) and the preset's name for `subject.name`; tests/presets/test_dvc.py holds the two files
+# to that. Kept out of the root dvc.yaml so that `make run` builds the main subject only. `preset-tables` also
+# reads the main subject's outputs, so run `make run` first. Paths are relative to the repo root.
+vars:
+  - ../../params.yaml
+stages:
+  prepare:
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga prepare --params params.yaml --preset ${key}
+      deps:
+        - src/smaga/prepare.py
+        - src/smaga/synth
+        - src/smaga/extract
+        - src/smaga/body
+        - src/smaga/io
+        - data/raw
+      params:
+        - seed
+        - presets.subjects.${key}
+        - synth
+        - extract
+      outs:
+        - ${paths.root}/data/prepared/${key}
+
+  nerf4d:
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga nerf4d --params params.yaml --preset ${key}
+      deps:
+        - src/smaga/runtime.py
+        - src/smaga/nerf4d
+        - src/smaga/body
+        - src/smaga/io
+        - ${paths.root}/data/prepared/${key}
+      params:
+        - seed
+        - device
+        - threads
+        - presets.subjects.${key}.name
+        - nerf4d
+      outs:
+        - ${paths.root}/models/nerf4d/${key}
+
+  distill:
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga distill --params params.yaml --preset ${key}
+      deps:
+        - src/smaga/distill
+        - src/smaga/nerf4d
+        - src/smaga/io
+        - src/smaga/synth/raster.py
+        - src/smaga/synth/clothed.py
+        - ${paths.root}/data/prepared/${key}
+        - ${paths.root}/models/nerf4d/${key}
+      params:
+        - seed
+        - presets.subjects.${key}.name
+        - distill
+      outs:
+        - ${paths.root}/data/canonical/${key}/gaussians.ply
+        - ${paths.root}/data/canonical/${key}/template.ply
+      metrics:
+        - ${paths.root}/data/canonical/${key}/pgi_metrics.json:
+            cache: false
+
+  graph:
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga graph --params params.yaml --preset ${key}
+      deps:
+        - src/smaga/graph
+        - src/smaga/io
+        - ${paths.root}/data/canonical/${key}/gaussians.ply
+      params:
+        - presets.subjects.${key}.name
+        - graph
+      outs:
+        - ${paths.root}/data/graph/${key}
+
+  train_smad:
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga train-smad --params params.yaml --preset ${key}
+      deps:
+        - src/smaga/runtime.py
+        - src/smaga/smad
+        - src/smaga/graph
+        - src/smaga/body
+        - src/smaga/render
+        - src/smaga/io
+        - ${paths.root}/data/prepared/${key}
+        - ${paths.root}/data/graph/${key}
+      params:
+        - seed
+        - device
+        - threads
+        - presets.subjects.${key}.name
+        - smad
+        - render
+      outs:
+        - ${paths.root}/models/${smad.method}/${key}:
+            persist: true
+        - ${paths.root}/data/renders/${key}/${smad.method}
+
+  train_lbs:
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga train-lbs --params params.yaml --preset ${key}
+      deps:
+        - src/smaga/runtime.py
+        - src/smaga/lbs
+        - src/smaga/render
+        - src/smaga/body
+        - src/smaga/io
+        - ${paths.root}/data/prepared/${key}
+      params:
+        - seed
+        - device
+        - threads
+        - presets.subjects.${key}.name
+        - lbs
+        - render
+      outs:
+        - ${paths.root}/models/lbs/${key}:
+            persist: true
+        - ${paths.root}/data/renders/${key}/lbs
+
+  # one stage per preset for every method of evaluate.methods (the main pipeline has one per method)
+  evaluate:
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga evaluate --params params.yaml --preset ${key}
+      deps:
+        - src/smaga/evaluate
+        - src/smaga/synth/raster.py
+        - src/smaga/synth/clothed.py
+        - src/smaga/io
+        - ${paths.root}/data/prepared/${key}
+        - ${paths.root}/data/renders/${key}
+      params:
+        - presets.subjects.${key}.name
+        - evaluate.methods
+        - evaluate.splits
+        - evaluate.mask_mode
+        - evaluate.background
+        - evaluate.crop
+        - evaluate.crop_margin
+        - evaluate.lpips
+        - evaluate.lpips_net
+        - evaluate.ssim
+        - evaluate.lpips_proxy
+        - evaluate.motion
+      outs:
+        - ${paths.root}/reports/metrics/${key}
+
+  preset-tables:
+    wdir: ../..
+    cmd: smaga preset-tables --params params.yaml
+    deps:
+      - src/smaga/presets
+      - ${paths.root}/data/canonical
+      - ${paths.root}/models/nerf4d
+      - ${paths.root}/models/${smad.method}
+      - ${paths.root}/reports/metrics
+    params:
+      - subject.name
+      - subject.garment.kind
+      - presets
+      - evaluate.methods
+      - smad.method
+    outs:
+      - ${paths.root}/reports/presets

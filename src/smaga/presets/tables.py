@@ -1,0 +1,134 @@
+"""`smaga preset-tables`: the main subject and every preset side by side, with the bars each figure is held to.
+
+Reads, for `subject` and every key of `presets.subjects` (all under `paths.root`):
+  data/canonical/<s>/pgi_metrics.json     PGI coverage, precision, silhouette IoU (smaga distill)
+  models/nerf4d/<s>/metrics.json          the 4D NeRF's stage time
+  models/<smad.method>/<s>/summary.json   the deformer's training time and peak memory
+  reports/metrics/<s>/<method>.json       every split's image and 3D metrics of `evaluate.methods`
+Writes <root>/reports/presets/
+  pgi.csv        one line per subject: the PGI figures and whether each meets its bar
+  methods.csv    one line per (subject, split): the first method of `evaluate.methods` against the second
+  index.html     both tables (self-contained)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import jinja2
+import pandas as pd
+
+from smaga.config import SmagaConfig
+from smaga.errors import SmagaError
+from smaga.io.atomic import atomic_dir
+
+# The acceptance bars of PGI and SMAD (docs/pgi.md, docs/smad.md): a column says whether a figure meets its bar.
+PGI_BARS = {"coverage": 0.95, "precision": 0.90, "silhouette_iou": 0.90, "nerf4d_seconds": 480.0}
+PSNR_GAIN_BAR = 1.3  # dB of the first method over the second on `BAR_SPLIT`
+BAR_SPLIT = "test_pose"
+TRAIN_SECONDS_BAR, TRAIN_RSS_MB_BAR = 1200.0, 6144.0
+# (metrics JSON key, True when higher is better): the methods table's columns, per method
+METRICS = [("psnr", True), ("psnr_garment", True), ("ssim", True), ("lpips", False), ("lpips_proxy", False),
+           ("garment_error_mm", False), ("body_error_mm", False), ("motion_error", False)]
+
+
+def _json(path: Path) -> dict:
+    if not path.is_file():
+        raise SmagaError(f"{path}: missing (run the subject's stages first: `make run`, then `make presets`)")
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise SmagaError(f"{path}: invalid JSON ({err})") from None
+
+
+def subjects(cfg: SmagaConfig) -> dict[str, str]:
+    """subject name -> its garment kind, the main subject first."""
+    out = {cfg.subject.name: cfg.subject.garment.kind}
+    for name, preset in cfg.presets.subjects.items():
+        if name in out:
+            raise SmagaError(f"presets.subjects: '{name}' is also the main subject (subject.name); drop one of them")
+        out[name] = preset.garment.kind
+    return out
+
+
+def pgi_row(cfg: SmagaConfig, name: str) -> dict:
+    pgi = _json(cfg.paths.canonical(name) / "pgi_metrics.json")
+    nerf = _json(cfg.paths.models("nerf4d", name) / "metrics.json")
+    row = {"subject": name, "coverage": pgi.get("coverage_gaussians", math.nan),
+           "coverage_template": pgi.get("coverage_template", math.nan),
+           "precision": pgi.get("precision_gaussians", math.nan),
+           "silhouette_iou": pgi.get("silhouette_iou", math.nan), "n_gaussians": pgi.get("n_gaussians"),
+           "nerf4d_seconds": nerf.get("seconds", {}).get("total", math.nan)}
+    for key, bar in PGI_BARS.items():
+        row[f"{key}_met"] = bool(row[key] <= bar if key.endswith("seconds") else row[key] >= bar)
+    return row
+
+
+def method_rows(cfg: SmagaConfig, name: str, kind: str) -> list[dict]:
+    methods = list(cfg.evaluate.methods)
+    if len(methods) < 2:
+        raise SmagaError(f"evaluate.methods: {methods}: the tables compare the first method with the second")
+    ours, base = methods[:2]
+    folder = cfg.paths.reports() / "metrics" / name
+    docs = {m: _json(folder / f"{m}.json") for m in (ours, base)}
+    summary = _json(cfg.paths.models(cfg.smad.method, name) / "summary.json")
+    rows = []
+    for split in [s for s in docs[ours] if s != "protocol"]:
+        row = {"subject": name, "control": kind == "tight", "split": split}
+        for key, _ in METRICS:
+            a, b = (docs[m].get(split, {}).get(key) for m in (ours, base))
+            if a is None and b is None:
+                continue
+            row[f"{key}_{ours}"] = math.nan if a is None else float(a)
+            row[f"{key}_{base}"] = math.nan if b is None else float(b)
+        row["psnr_gain"] = row.get(f"psnr_{ours}", math.nan) - row.get(f"psnr_{base}", math.nan)
+        if split == BAR_SPLIT:
+            row["bar_met"] = bool(row["psnr_gain"] >= PSNR_GAIN_BAR
+                                  and row.get(f"lpips_proxy_{ours}", math.nan) < row.get(f"lpips_proxy_{base}", math.nan)
+                                  and row.get(f"garment_error_mm_{ours}", math.nan)
+                                  < row.get(f"garment_error_mm_{base}", math.nan))
+        row["train_seconds"] = summary.get("train_seconds", math.nan)
+        row["peak_rss_mb"] = summary.get("peak_rss_mb", math.nan)
+        row["budget_met"] = bool(row["train_seconds"] <= TRAIN_SECONDS_BAR and row["peak_rss_mb"] <= TRAIN_RSS_MB_BAR)
+        rows.append(row)
+    return rows
+
+
+def build_tables(cfg: SmagaConfig) -> dict[str, pd.DataFrame]:
+    """The PGI table (a line per subject) and the methods table (a line per subject and split)."""
+    names = subjects(cfg)
+    methods = [line for name, kind in names.items() for line in method_rows(cfg, name, kind)]
+    return {"pgi": pd.DataFrame([pgi_row(cfg, n) for n in names]), "methods": pd.DataFrame(methods)}
+
+
+def _cell(value) -> str:
+    if isinstance(value, bool):
+        return "yes" if value else "no"
+    if isinstance(value, float):
+        return "-" if math.isnan(value) else (f"{value:.4f}" if abs(value) < 1 else f"{value:.2f}")
+    return str(value)
+
+
+def render_page(cfg: SmagaConfig, tables: dict[str, pd.DataFrame]) -> str:
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"), autoescape=True,
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    sections = [{"name": name, "columns": list(t.columns),
+                 "rows": [[_cell(v) for v in rec] for rec in t.astype(object).itertuples(index=False)]}
+                for name, t in tables.items()]
+    methods = list(cfg.evaluate.methods)[:2]
+    return env.get_template("presets.html.j2").render(
+        sections=sections, ours=methods[0], base=methods[1], bars=PGI_BARS, gain=PSNR_GAIN_BAR, split=BAR_SPLIT,
+        train_seconds=TRAIN_SECONDS_BAR, train_mb=TRAIN_RSS_MB_BAR, profile=cfg.profile.name)
+
+
+def run(cfg: SmagaConfig) -> None:
+    tables = build_tables(cfg)
+    with atomic_dir(cfg.paths.reports() / "presets") as tmp:
+        for name, table in tables.items():
+            table.to_csv(tmp / f"{name}.csv", index=False, float_format="%.6g")
+        (tmp / "index.html").write_text(render_page(cfg, tables))
+    for row in tables["pgi"].itertuples(index=False):
+        print(f"preset-tables: {row.subject}: coverage {row.coverage:.3f}, precision {row.precision:.3f}, "
+              f"IoU {row.silhouette_iou:.3f}, nerf4d {row.nerf4d_seconds:.0f} s")
