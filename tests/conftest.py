@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 from pathlib import Path
 
@@ -120,3 +121,15 @@ def one_thread():
     torch.set_num_threads(1)
     yield
     torch.set_num_threads(before)
+
+
+CHROMIUM = shutil.which("chromium")
+
+
+def chromium(*args: str, profile: Path) -> subprocess.CompletedProcess:
+    """Run Debian's chromium headless (installed by `make browser`; a missing browser is a set-up failure)."""
+    assert CHROMIUM is not None, "chromium not installed: run `make browser`"
+    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+             "--disable-background-networking", "--disable-component-update", "--disable-sync",
+             f"--user-data-dir={profile}"]
+    return subprocess.run([CHROMIUM, *flags, *args], capture_output=True, text=True, timeout=120, check=True)

@@ -11,6 +11,7 @@ import pytest
 from smaga.config import compose
 from smaga.errors import SmagaError
 from smaga.presets import tables
+from tests.conftest import chromium
 
 
 def _write(path: Path, doc: dict) -> None:
@@ -78,3 +79,14 @@ def test_the_main_subject_as_a_preset_is_refused(cfg):
     cfg.presets.subjects["skirt_long"] = compose([]).subject
     with pytest.raises(SmagaError, match="'skirt_long' is also the main subject"):
         tables.build_tables(cfg)
+
+
+def test_page_renders_both_tables_in_headless_chromium(cfg, tmp_path):
+    tables.run(cfg)
+    page = tmp_path / "reports" / "presets" / "index.html"
+    dom = chromium("--dump-dom", page.resolve().as_uri(), profile=tmp_path / "profile").stdout
+    pgi = dom[dom.index('<table id="pgi"'):dom.index("</table>", dom.index('<table id="pgi"'))]
+    methods = dom[dom.index('<table id="methods"'):]
+    assert pgi.count("<tr>") == 1 + 2  # a header and one line per subject
+    assert methods[:methods.index("</table>")].count("<tr>") == 1 + 2 * 2  # two splits each
+    assert "<td>yes</td>" in pgi and "<td>no</td>" in pgi

@@ -2,16 +2,15 @@
 
 import re
 import shutil
-import subprocess
 
 import numpy as np
 import pytest
 
 from smaga.cli import run_stage
 from smaga.errors import SmagaError
+from tests.conftest import CHROMIUM, chromium
 from tests.evaluate.workspace import STANDARD, config, make_workspace
 
-CHROMIUM = shutil.which("chromium")
 # scheme-relative too; `:` is not in the base64 alphabet, so inlined images cannot match by chance
 EXTERNAL = re.compile(r"(?:https?|ftp|wss?)://|(?:src|href)\s*=\s*[\"']?//", re.I)
 SPLITS = ("train", "test_pose", "test_view", "ood")
@@ -69,24 +68,17 @@ def test_missing_metrics_name_the_file(ball_subject, tmp_path):
     assert not (root / "reports" / "index.html").exists()
 
 
-def _chromium(*args: str, profile) -> subprocess.CompletedProcess:
-    flags = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-             "--disable-background-networking", "--disable-component-update", "--disable-sync",
-             f"--user-data-dir={profile}"]
-    return subprocess.run([CHROMIUM, *flags, *args], capture_output=True, text=True, timeout=120, check=True)
-
-
-def test_page_renders_in_headless_chromium(page, tmp_path):
+def test_page_renders_in_headlesschromium(page, tmp_path):
     from PIL import Image
 
     # never skipped: `make setup` installs Debian's chromium, so a missing browser is a set-up failure
     assert CHROMIUM is not None, "chromium not installed: run `make browser`"
     url = page.resolve().as_uri()
-    dom = _chromium("--dump-dom", url, profile=tmp_path / "p1").stdout
+    dom = chromium("--dump-dom", url, profile=tmp_path / "p1").stdout
     assert len(re.findall(r'<table class="metrics"', dom)) == len(SPLITS)
     assert len(re.findall(r"<img[^>]*src=\"data:image/", dom)) == 2 + 4 + 1
     shot = tmp_path / "report.png"
-    _chromium(f"--screenshot={shot}", "--window-size=1280,1600", "--hide-scrollbars", url, profile=tmp_path / "p2")
+    chromium(f"--screenshot={shot}", "--window-size=1280,1600", "--hide-scrollbars", url, profile=tmp_path / "p2")
     img = np.asarray(Image.open(shot).convert("RGB"))
     assert img.shape == (1600, 1280, 3)
     # a blank page is one colour; the tables, plots and frames give many
