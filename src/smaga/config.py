@@ -113,7 +113,8 @@ def compose(overrides: list[str] | tuple[str, ...] = ()) -> SmagaConfig:
     return validate(cfg, source=source)
 
 
-def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (), preset: str | None = None) -> SmagaConfig:
+def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
+                preset: str | None = None) -> SmagaConfig:
     """Read a composed params file (what `dvc repro` runs stages from), apply dotted overrides, validate.
 
     preset: a key of `presets.subjects` whose subject config replaces `subject` before the overrides apply
@@ -127,7 +128,8 @@ def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (), p
         if preset is not None:
             known = list(OmegaConf.select(raw, "presets.subjects", default={}) or {})
             if preset not in known:
-                raise ConfigError(f"{path}: no preset '{preset}' under presets.subjects (known: {', '.join(known) or 'none'})")
+                raise ConfigError(f"{path}: no preset '{preset}' under presets.subjects"
+                                  f" (known: {', '.join(known) or 'none'})")
             raw.subject = raw.presets.subjects[preset]
         if overrides:
             raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(list(overrides)))

@@ -54,6 +54,7 @@ def subjects(cfg: SmagaConfig) -> dict[str, str]:
 
 
 def pgi_row(cfg: SmagaConfig, name: str) -> dict:
+    """One subject's PGI figures (distill's metrics, the NeRF's stage time) and whether each meets its bar."""
     pgi = _json(cfg.paths.canonical(name) / "pgi_metrics.json")
     nerf = _json(cfg.paths.models("nerf4d", name) / "metrics.json")
     row = {"subject": name, "coverage": pgi.get("coverage_gaussians", math.nan),
@@ -67,6 +68,7 @@ def pgi_row(cfg: SmagaConfig, name: str) -> dict:
 
 
 def method_rows(cfg: SmagaConfig, name: str, kind: str) -> list[dict]:
+    """One line per split of a subject: both methods' metrics side by side, the gain, the bars (kind: garment)."""
     methods = list(cfg.evaluate.methods)
     if len(methods) < 2:
         raise SmagaError(f"evaluate.methods: {methods}: the tables compare the first method with the second")
@@ -85,10 +87,9 @@ def method_rows(cfg: SmagaConfig, name: str, kind: str) -> list[dict]:
             row[f"{key}_{base}"] = math.nan if b is None else float(b)
         row["psnr_gain"] = row.get(f"psnr_{ours}", math.nan) - row.get(f"psnr_{base}", math.nan)
         if split == BAR_SPLIT:
-            row["bar_met"] = bool(row["psnr_gain"] >= PSNR_GAIN_BAR
-                                  and row.get(f"lpips_proxy_{ours}", math.nan) < row.get(f"lpips_proxy_{base}", math.nan)
-                                  and row.get(f"garment_error_mm_{ours}", math.nan)
-                                  < row.get(f"garment_error_mm_{base}", math.nan))
+            lower = [row.get(f"{k}_{ours}", math.nan) < row.get(f"{k}_{base}", math.nan)
+                     for k in ("lpips_proxy", "garment_error_mm")]  # NaN (not measured) is never lower
+            row["bar_met"] = bool(row["psnr_gain"] >= PSNR_GAIN_BAR and all(lower))
         row["train_seconds"] = summary.get("train_seconds", math.nan)
         row["peak_rss_mb"] = summary.get("peak_rss_mb", math.nan)
         row["budget_met"] = bool(row["train_seconds"] <= TRAIN_SECONDS_BAR and row["peak_rss_mb"] <= TRAIN_RSS_MB_BAR)
