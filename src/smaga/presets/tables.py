@@ -25,13 +25,13 @@ from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
 
 # The acceptance bars of PGI and SMAD (docs/pgi.md, docs/smad.md): a column says whether a figure meets its bar.
-PGI_BARS = {"coverage": 0.95, "precision": 0.90, "silhouette_iou": 0.90, "nerf4d_seconds": 480.0}
+PGI_AT_LEAST = {"coverage": 0.95, "precision": 0.90, "silhouette_iou": 0.90}
+PGI_AT_MOST = {"nerf4d_seconds": 480.0}
 PSNR_GAIN_BAR = 1.3  # dB of the first method over the second on `BAR_SPLIT`
 BAR_SPLIT = "test_pose"
 TRAIN_SECONDS_BAR, TRAIN_RSS_MB_BAR = 1200.0, 6144.0
-# (metrics JSON key, True when higher is better): the methods table's columns, per method
-METRICS = [("psnr", True), ("psnr_garment", True), ("ssim", True), ("lpips", False), ("lpips_proxy", False),
-           ("garment_error_mm", False), ("body_error_mm", False), ("motion_error", False)]
+# metrics JSON keys: the methods table's columns, one per method (LPIPS only where the real network ran)
+METRICS = ["psnr", "psnr_garment", "ssim", "lpips", "lpips_proxy", "garment_error_mm", "body_error_mm", "motion_error"]
 
 
 def _json(path: Path) -> dict:
@@ -62,8 +62,8 @@ def pgi_row(cfg: SmagaConfig, name: str) -> dict:
            "precision": pgi.get("precision_gaussians", math.nan),
            "silhouette_iou": pgi.get("silhouette_iou", math.nan), "n_gaussians": pgi.get("n_gaussians"),
            "nerf4d_seconds": nerf.get("seconds", {}).get("total", math.nan)}
-    for key, bar in PGI_BARS.items():
-        row[f"{key}_met"] = bool(row[key] <= bar if key.endswith("seconds") else row[key] >= bar)
+    row |= {f"{key}_met": bool(row[key] >= bar) for key, bar in PGI_AT_LEAST.items()}
+    row |= {f"{key}_met": bool(row[key] <= bar) for key, bar in PGI_AT_MOST.items()}
     return row
 
 
@@ -79,7 +79,7 @@ def method_rows(cfg: SmagaConfig, name: str, kind: str) -> list[dict]:
     rows = []
     for split in [s for s in docs[ours] if s != "protocol"]:
         row = {"subject": name, "control": kind == "tight", "split": split}
-        for key, _ in METRICS:
+        for key in METRICS:
             a, b = (docs[m].get(split, {}).get(key) for m in (ours, base))
             if a is None and b is None:
                 continue
@@ -120,7 +120,7 @@ def render_page(cfg: SmagaConfig, tables: dict[str, pd.DataFrame]) -> str:
                 for name, t in tables.items()]
     methods = list(cfg.evaluate.methods)[:2]
     return env.get_template("presets.html.j2").render(
-        sections=sections, ours=methods[0], base=methods[1], bars=PGI_BARS, gain=PSNR_GAIN_BAR, split=BAR_SPLIT,
+        sections=sections, ours=methods[0], base=methods[1], bars=PGI_AT_LEAST | PGI_AT_MOST, gain=PSNR_GAIN_BAR, split=BAR_SPLIT,
         train_seconds=TRAIN_SECONDS_BAR, train_mb=TRAIN_RSS_MB_BAR, profile=cfg.profile.name)
 
 
