@@ -15,6 +15,12 @@ hull_prune_times: 16
 plane_res: [32, 96]
 features: 8
 hidden: 64
+geometry: density
+sdf_beta_start: 0.05
+sdf_beta_end: 0.01
+w_eikonal: 0.1
+eikonal_points: 1024
+eikonal_eps: 0.01
 time_res: 64
 deform_res: 16
 iterations: 2000

@@ -123,3 +123,24 @@ def test_distill_drops_voxels_outside_the_silhouettes(pgi_run, tmp_path):
     off, strict = metrics["off"], metrics["strict"]
     assert off["outside_voxels"] == 0 and strict["outside_voxels"] > 0
     assert strict["surviving_voxels"] + strict["outside_voxels"] == off["surviving_voxels"]
+
+
+def test_sdf_geometry_fits_the_ball_with_an_annealed_beta(tmp_path):
+    """nerf4d.geometry=sdf end to end: the silhouettes fit, beta ends at sdf_beta_end, and the zero level set
+    (thresholded at the surface density 1 / (2 beta)) distils onto the ball's surface."""
+    subject = make_spinning_ball(tmp_path)
+    cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", "nerf4d.geometry=sdf",
+                   "nerf4d.w_occlusion=0", "nerf4d.w_sparsity=0", "nerf4d.w_binary=0", "nerf4d.sdf_beta_end=0.02",
+                   "distill.threshold=25", "distill.shell=0.03"])
+    run_stage("nerf4d", cfg)
+    out = tmp_path / "models" / "nerf4d" / "ball"
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["silhouette_iou_mean"] > 0.8 and m["final_losses"]["eikonal"] > 0
+    from smaga.nerf4d.model import load_checkpoint
+
+    model = load_checkpoint(out / "checkpoint.pt")[0]
+    assert model.spec.geometry == "sdf" and float(model.field.beta) == pytest.approx(0.02)
+    run_stage("distill", cfg)
+    g = read_ply(tmp_path / "data" / "canonical" / "ball" / "gaussians.ply")
+    r = np.linalg.norm(g.means - ball_centre(subject), axis=1)
+    assert len(g.means) >= 50 and np.median(np.abs(r - RADIUS)) < 0.05

@@ -36,6 +36,15 @@ class NeRF4DConfig:
     plane_res: list[int] = field(default_factory=lambda: [32, 96])  # multi-scale spatial plane resolutions
     features: int = 8  # channels per plane and scale (cost grows with channels x planes, not resolution)
     hidden: int = 64  # width of the decoder MLP
+    # "density": the MLP decodes a free density; "sdf": a signed distance turned into VolSDF's Laplace density
+    # (sharp surfaces, no fog; docs/pgi.md "An SDF-based density"), its sharpness beta (metres) annealed
+    # geometrically from sdf_beta_start to sdf_beta_end, with an eikonal term on numerical gradients
+    geometry: str = "density"
+    sdf_beta_start: float = 0.05
+    sdf_beta_end: float = 0.01
+    w_eikonal: float = 0.1  # mean (|grad sdf| - 1)^2
+    eikonal_points: int = 1024  # in-hull samples of each batch the eikonal term is evaluated at
+    eikonal_eps: float = 0.01  # metres: the central differences' step
     time_res: int = 64  # columns of the space-time planes (capped at the number of training frames)
     # residual deformation (an offset grid per time slice, zero at start and at the canonical frame)
     deform_res: int = 16  # offset grid points along each side of the canonical box

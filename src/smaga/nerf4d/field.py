@@ -54,22 +54,54 @@ def _mlp(n_in: int, hidden: int, n_out: int) -> nn.Sequential:
     return nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, n_out))
 
 
-class CanonicalField(nn.Module):
-    """Time-dependent canonical density (1/m) and colour: multi-scale HexPlanes + one MLP."""
+GEOMETRIES = ("density", "sdf")
+SDF_UNIT = 0.1  # metres per unit of the MLP's SDF output, so the network works with O(1) values
+SDF_START = 0.5  # initial SDF output (5 cm outside everywhere): nearly transparent, as the density's start
 
-    def __init__(self, plane_res: list[int], time_res: int, features: int, hidden: int) -> None:
+
+def laplace_density(sdf: torch.Tensor, beta: float | torch.Tensor) -> torch.Tensor:
+    """VolSDF's density (1/m) of a signed distance (metres, negative inside): (1 / beta) * LaplaceCDF(-sdf; beta).
+
+    1 / beta inside, 1 / (2 beta) on the surface, falling as exp(-sdf / beta) outside: a surface as sharp as
+    beta, with no room for the fog a free density grows (docs/pgi.md "An SDF-based density").
+    """
+    e = 0.5 * torch.exp(-sdf.abs() / beta)
+    return torch.where(sdf > 0, e, 1.0 - e) / beta
+
+
+class CanonicalField(nn.Module):
+    """Time-dependent canonical density (1/m) and colour: multi-scale HexPlanes + one MLP.
+
+    geometry "density": the MLP's first output is a log density (truncated exp). "sdf": it is a signed
+    distance (SDF_UNIT metres per unit) turned into density by `laplace_density` at the buffer `beta`
+    (metres), which training anneals.
+    """
+
+    def __init__(self, plane_res: list[int], time_res: int, features: int, hidden: int,
+                 geometry: str = "density") -> None:
         super().__init__()
+        assert geometry in GEOMETRIES, f"geometry {geometry!r} not in {GEOMETRIES}"
+        self.geometry = geometry
         self.scales = nn.ModuleList([HexPlane(r, time_res, features) for r in plane_res])
         self.mlp = _mlp(features * len(plane_res), hidden, 4)
         # start nearly transparent (sigma ~ 1/m) so early rays see through the hull rather than a wall
-        nn.init.constant_(self.mlp[2].bias[:1], 0.0)
+        nn.init.constant_(self.mlp[2].bias[:1], SDF_START if geometry == "sdf" else 0.0)
+        if geometry == "sdf":  # only then, so density checkpoints keep their keys
+            self.register_buffer("beta", torch.tensor(0.05))
 
     def features(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         return torch.cat([s(x, t) for s in self.scales], -1)
 
+    def sdf(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
+        """x [n, 3], t [n] normalised -> signed distance [n] in metres (geometry "sdf" only)."""
+        assert self.geometry == "sdf", "sdf() of a density field"
+        return self.mlp(self.features(x, t))[:, 0] * SDF_UNIT
+
     def forward(self, x: torch.Tensor, t: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """x [n, 3], t [n] normalised -> density [n] (per metre, >= 0), rgb [n, 3] in (0, 1)."""
         h = self.mlp(self.features(x, t))
+        if self.geometry == "sdf":
+            return laplace_density(h[:, 0] * SDF_UNIT, self.beta), torch.sigmoid(h[:, 1:])
         return _trunc_exp(h[:, 0]), torch.sigmoid(h[:, 1:])
 
     def planes(self) -> list[HexPlane]:

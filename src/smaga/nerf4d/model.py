@@ -32,6 +32,7 @@ class FieldSpec:
     hidden: int
     time_res: int
     deform_res: int
+    geometry: str = "density"  # or "sdf" (smaga.nerf4d.field.GEOMETRIES); absent from older checkpoints
 
 
 class NeRF4D(nn.Module):
@@ -41,7 +42,7 @@ class NeRF4D(nn.Module):
         super().__init__()
         self.spec, self.n_times = spec, int(n_times)
         time_res = max(2, min(spec.time_res, self.n_times))
-        self.field = CanonicalField(list(spec.plane_res), time_res, spec.features, spec.hidden)
+        self.field = CanonicalField(list(spec.plane_res), time_res, spec.features, spec.hidden, spec.geometry)
         self.deform = OffsetVolume(spec.deform_res, time_res)
         lo, hi = torch.as_tensor(box_lo, dtype=torch.float32), torch.as_tensor(box_hi, dtype=torch.float32)
         self.register_buffer("centre", (lo + hi) / 2)
@@ -62,6 +63,16 @@ class NeRF4D(nn.Module):
         """Canonical points [n, 3] at the times of views [n] -> density [n] (1/m), rgb [n, 3]."""
         return self.field(self.normalise(x_c), self.time_coord(views))
 
+    def sdf_gradient(self, x_c: torch.Tensor, views: torch.Tensor, eps: float) -> torch.Tensor:
+        """Central differences [n, 3] (metres per metre) of the canonical SDF at points [n, 3] and views [n].
+
+        Numerical, as Neuralangelo's: one step of `eps` metres spans neighbouring plane cells, so the gradient
+        sees the field around a point rather than inside one cell, and no double backward through grid_sample
+        is needed."""
+        steps = torch.eye(3, device=x_c.device) * eps
+        pts = torch.cat([x_c[None] + steps[:, None], x_c[None] - steps[:, None]]).reshape(-1, 3)  # [6n, 3]
+        s = self.field.sdf(self.normalise(pts), self.time_coord(views).repeat(6)).reshape(2, 3, -1)
+        return ((s[0] - s[1]) / (2 * eps)).T
 
 
 def distortion(weights: torch.Tensor, mid: torch.Tensor, width: torch.Tensor) -> torch.Tensor:

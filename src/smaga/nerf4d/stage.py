@@ -17,6 +17,7 @@ from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
 from smaga.io.subject import PreparedSubject
+from smaga.nerf4d.field import GEOMETRIES
 from smaga.nerf4d.model import CHECKPOINT, FieldSpec, NeRF4D, save_checkpoint
 from smaga.nerf4d.train import build_hull, load_views, silhouette_iou, train, view_ranges
 from smaga.nerf4d.warp import SkeletonWarp
@@ -26,7 +27,12 @@ METRICS = "metrics.json"
 
 def field_spec(cfg: SmagaConfig) -> FieldSpec:
     c = cfg.nerf4d
-    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res)
+    if c.geometry not in GEOMETRIES:
+        raise SmagaError(f"nerf4d.geometry={c.geometry!r}: not one of {', '.join(GEOMETRIES)}")
+    if c.geometry == "sdf" and not 0 < c.sdf_beta_end <= c.sdf_beta_start:
+        raise SmagaError(f"nerf4d.sdf_beta_start={c.sdf_beta_start}, sdf_beta_end={c.sdf_beta_end}:"
+                         " need 0 < end <= start (metres)")
+    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res, c.geometry)
 
 
 def run(cfg: SmagaConfig) -> None:

@@ -151,6 +151,23 @@ def binary(opacity: torch.Tensor) -> torch.Tensor:
     return (4.0 * opacity * (1.0 - opacity)).mean() if opacity.numel() else opacity.sum() * 0.0
 
 
+def eikonal(model: NeRF4D, out: dict, cfg: NeRF4DConfig) -> torch.Tensor:
+    """Mean (|grad sdf| - 1)^2 at up to cfg.eikonal_points of the batch's evaluated samples (evenly strided over
+    them), at their canonical positions and times; zero for a density field."""
+    m = out["x_sk"].shape[0]
+    if model.spec.geometry != "sdf" or m == 0 or cfg.eikonal_points <= 0:
+        return out["opacity"].sum() * 0.0
+    idx = torch.linspace(0, m - 1, min(cfg.eikonal_points, m), device=out["x_sk"].device).long()
+    x_c = (out["x_sk"][idx] + out["offset"][idx]).detach()
+    g = model.sdf_gradient(x_c, out["view"][idx], cfg.eikonal_eps)
+    return (g.norm(dim=-1) - 1.0).pow(2).mean()
+
+
+def sdf_beta(cfg: NeRF4DConfig, frac: float) -> float:
+    """The SDF density's sharpness (metres) at `frac` of training: geometric from sdf_beta_start to sdf_beta_end."""
+    return cfg.sdf_beta_start * (cfg.sdf_beta_end / cfg.sdf_beta_start) ** min(max(frac, 0.0), 1.0)
+
+
 def deform_weights(x_sk: torch.Tensor, warp: SkeletonWarp, cfg: NeRF4DConfig) -> torch.Tensor | None:
     """[m] weight of each sample's squared residual offset by its distance to the nearest canonical bone, or None
     (cfg.deform_body_radius <= 0: the uniform cfg.w_deform)."""
@@ -183,6 +200,7 @@ def losses(model: NeRF4D, out: dict, rgb: torch.Tensor, mask: torch.Tensor, cfg:
         "time_l1": cfg.w_time_l1 * sum(p.time_l1() for p in model.field.planes()),
         "deform_tv": cfg.w_deform_tv * model.deform.tv(),
         "deform_time": cfg.w_deform_time * model.deform.time_smoothness(),
+        "eikonal": cfg.w_eikonal * eikonal(model, out, cfg) if model.spec.geometry == "sdf" else zero,
     }
     terms["total"] = sum(terms.values())
     return terms
@@ -235,6 +253,8 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
         frac = it / max(cfg.iterations - 1, 1)
         for g in opt.param_groups:
             g["lr"] = cfg.lr * (cfg.lr_final_ratio + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
+        if model.spec.geometry == "sdf":
+            model.field.beta.fill_(sdf_beta(cfg, frac))
         vids, pix = sample_rays(fg, bg, cfg, gen)
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
         if steps is not None:  # [V, 2, 3]
