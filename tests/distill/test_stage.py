@@ -11,6 +11,7 @@ from smaga.config import compose
 from smaga.errors import SmagaError
 from smaga.io.ply import read_ply
 from smaga.io.subject import PreparedSubject
+from smaga.nerf4d.model import load_checkpoint
 from tests.nerf4d.ball import RADIUS, ball_centre, make_spinning_ball
 
 
@@ -136,8 +137,6 @@ def test_sdf_geometry_fits_the_ball_with_an_annealed_beta(tmp_path):
     out = tmp_path / "models" / "nerf4d" / "ball"
     m = json.loads((out / "metrics.json").read_text())
     assert m["silhouette_iou_mean"] > 0.8 and m["final_losses"]["eikonal"] > 0
-    from smaga.nerf4d.model import load_checkpoint
-
     model = load_checkpoint(out / "checkpoint.pt")[0]
     assert model.spec.geometry == "sdf" and float(model.field.beta) == pytest.approx(0.02)
     run_stage("distill", cfg)
