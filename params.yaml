@@ -116,6 +116,7 @@ nerf4d:
   eikonal_eps: 0.01
   time_res: 64
   deform_res: 16
+  residual: free
   iterations: 2000
   rays: 1024
   views_per_batch: 16

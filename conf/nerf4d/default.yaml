@@ -23,6 +23,7 @@ eikonal_points: 1024
 eikonal_eps: 0.01
 time_res: 64
 deform_res: 16
+residual: free
 iterations: 2000
 rays: 1024
 views_per_batch: 16

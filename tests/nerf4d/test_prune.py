@@ -17,7 +17,9 @@ class BallField(torch.nn.Module):
         self.register_buffer("centre", torch.zeros(3))
         self.centres, self.r, self.level = centres, r, level
 
-    def offset(self, x, views):
+    needs_eye = False
+
+    def offset(self, x, views, eye_sk=None):
         return torch.zeros_like(x)
 
     def canonical(self, x, views):

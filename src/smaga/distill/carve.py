@@ -45,14 +45,20 @@ def segment_samples(origin: torch.Tensor, dirs: torch.Tensor, start: torch.Tenso
 
 
 def canonical_voxels(model: NeRF4D, rays: RayDepths, hull: Grid, hull_occ: torch.Tensor, grid: Grid,
-                     pts: torch.Tensor, t: int) -> torch.Tensor:
-    """Distinct flat indices into `grid` of world points [n, 3] at time t, canonicalised as the NeRF does.
+                     pts: torch.Tensor, t: int, eye: torch.Tensor) -> torch.Tensor:
+    """Distinct flat indices into `grid` of world points [n, 3] at time t, seen from camera centre eye [3],
+    canonicalised as the NeRF does.
 
     Points whose skeleton-canonical position is outside the hull are dropped: the NeRF never evaluates them.
     """
-    x_sk = rays.warp.canonicalise(pts[None], torch.tensor([t]))[0]
-    x_sk = x_sk[hull.lookup(hull_occ, x_sk)]
-    x_c = x_sk + model.offset(x_sk, torch.full((len(x_sk),), t, dtype=torch.long))
+    k = torch.tensor([t])
+    if model.needs_eye:  # the across-view residual: each point's camera centre, carried by its blend
+        x_sk, eye_sk = (a[0] for a in rays.warp.canonicalise(pts[None], k, eye[None]))
+    else:
+        x_sk, eye_sk = rays.warp.canonicalise(pts[None], k)[0], None
+    inside = hull.lookup(hull_occ, x_sk)
+    x_sk, eye_sk = x_sk[inside], (eye_sk[inside] if eye_sk is not None else None)
+    x_c = x_sk + model.offset(x_sk, torch.full((len(x_sk),), t, dtype=torch.long), eye_sk)
     ijk = torch.floor((x_c - torch.as_tensor(grid.lo, dtype=torch.float32)) / grid.voxel).long()
     size = torch.as_tensor(grid.shape)
     ijk = ijk[((ijk >= 0) & (ijk < size)).all(-1)]
@@ -80,8 +86,8 @@ def carve_votes(model: NeRF4D, rays: RayDepths, hull: Grid, hull_occ: torch.Tens
             o, d = rays.views.origins[k], rays.views.dirs[k, p]
             fp = segment_samples(o, d, near, torch.minimum(far, depth - margin), step)
             sp = segment_samples(o, d, torch.maximum(near, depth - margin), torch.minimum(far, depth + margin), step)
-            hit_free.append(canonical_voxels(model, rays, hull, hull_occ, grid, fp, t))
-            hit_surf.append(canonical_voxels(model, rays, hull, hull_occ, grid, sp, t))
+            hit_free.append(canonical_voxels(model, rays, hull, hull_occ, grid, fp, t, o))
+            hit_surf.append(canonical_voxels(model, rays, hull, hull_occ, grid, sp, t, o))
         if hit_free:
             free[torch.unique(torch.cat(hit_free))] += 1
             surf[torch.unique(torch.cat(hit_surf))] += 1

@@ -48,6 +48,10 @@ class NeRF4DConfig:
     time_res: int = 64  # columns of the space-time planes (capped at the number of training frames)
     # residual deformation (an offset grid per time slice, zero at start and at the canonical frame)
     deform_res: int = 16  # offset grid points along each side of the canonical box
+    # "free": a 3D offset; "across_view": its component along the view's ray at the point is removed, so the
+    # residual may carry a swing across the rays (what the silhouettes see) but never give a frame its own
+    # depth (smaga.nerf4d.model; docs/pgi.md "An across-view residual")
+    residual: str = "free"
     # ray batches and sampling
     iterations: int = 2000
     rays: int = 1024  # rays per iteration

@@ -1,7 +1,8 @@
 """The 4D NeRF: skeleton canonicalisation + residual deformation + canonical K-Planes field, volume rendered.
 
 Observed point x at view v (time t_v):  x_sk = skeleton_canonicalise(x, v);  x_c = x_sk + delta(x_sk, t_v);
-density and colour = canonical_field(x_c, t_v). Samples whose x_sk falls outside the visual hull are empty by
+density and colour = canonical_field(x_c, t_v). With the `across_view` residual, delta loses its component along
+the view's ray at x_sk: one camera pins where a surface lies across its rays (the silhouette), not along them. Samples whose x_sk falls outside the visual hull are empty by
 construction (the field is never evaluated there), which is what makes CPU training affordable.
 """
 
@@ -21,6 +22,7 @@ from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.warp import SkeletonWarp
 
 CHECKPOINT = "checkpoint.pt"
+RESIDUALS = ("free", "across_view")
 
 
 @dataclass
@@ -33,6 +35,7 @@ class FieldSpec:
     time_res: int
     deform_res: int
     geometry: str = "density"  # or "sdf" (smaga.nerf4d.field.GEOMETRIES); absent from older checkpoints
+    residual: str = "free"  # or "across_view" (RESIDUALS); absent from older checkpoints
 
 
 class NeRF4D(nn.Module):
@@ -55,9 +58,23 @@ class NeRF4D(nn.Module):
         """View indices [n] -> time in [-1, 1] (view 0, the canonical frame, is -1)."""
         return views.float() * (2.0 / max(self.n_times - 1, 1)) - 1.0
 
-    def offset(self, x_sk: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
-        """Residual deformation [n, 3] (metres) of skeleton-canonicalised points [n, 3] at views [n]."""
-        return self.deform(self.normalise(x_sk), self.time_coord(views))
+    @property
+    def needs_eye(self) -> bool:
+        """Whether `offset` needs the views' camera centres in canonical space (the across-view residual)."""
+        return self.spec.residual == "across_view"
+
+    def offset(self, x_sk: torch.Tensor, views: torch.Tensor, eye_sk: torch.Tensor | None = None) -> torch.Tensor:
+        """Residual deformation [n, 3] (metres) of skeleton-canonicalised points [n, 3] at views [n].
+
+        eye_sk: [n, 3] each point's view's camera centre carried into canonical space by the point's blend
+        (`SkeletonWarp.canonicalise(..., eyes)`), needed by the across-view residual: the offset's component along
+        the ray (x_sk - eye_sk) is removed, so no frame can move its surface in depth."""
+        off = self.deform(self.normalise(x_sk), self.time_coord(views))
+        if not self.needs_eye:
+            return off
+        assert eye_sk is not None and eye_sk.shape == x_sk.shape, "the across-view residual needs eye_sk [n, 3]"
+        ray = torch.nn.functional.normalize(x_sk - eye_sk, dim=-1)
+        return off - (off * ray).sum(-1, keepdim=True) * ray
 
     def canonical(self, x_c: torch.Tensor, views: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Canonical points [n, 3] at the times of views [n] -> density [n] (1/m), rgb [n, 3]."""
@@ -129,11 +146,15 @@ def render_rays(
     step = (far - near) / S  # [V, R]
     s = near[..., None] + (torch.arange(S, dtype=torch.float32, device=dev) + u) * step[..., None]  # [V, R, S]
     pts = origins[:, :, None] + s[..., None] * dirs[:, :, None]  # [V, R, S, 3]
-    x_sk = warp.canonicalise(pts.reshape(V, R * S, 3), views).reshape(V, R, S, 3)
+    if model.needs_eye:  # a view's rays share its camera centre
+        x_sk, eye_sk = warp.canonicalise(pts.reshape(V, R * S, 3), views, origins[:, 0])
+        x_sk, eye_sk = x_sk.reshape(V, R, S, 3), eye_sk.reshape(V, R, S, 3)
+    else:
+        x_sk = warp.canonicalise(pts.reshape(V, R * S, 3), views).reshape(V, R, S, 3)
     keep = grid.lookup(occupancy, x_sk)  # [V, R, S]
     view_of = views[:, None, None].expand(V, R, S)[keep]
     xk = x_sk[keep]
-    off = model.offset(xk, view_of)
+    off = model.offset(xk, view_of, eye_sk[keep] if model.needs_eye else None)
     if with_colour:
         sigma, rgb = model.canonical(xk + off, view_of)
     else:

@@ -18,7 +18,7 @@ from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.field import GEOMETRIES
-from smaga.nerf4d.model import CHECKPOINT, FieldSpec, NeRF4D, save_checkpoint
+from smaga.nerf4d.model import CHECKPOINT, RESIDUALS, FieldSpec, NeRF4D, save_checkpoint
 from smaga.nerf4d.train import build_hull, load_views, silhouette_iou, train, view_ranges
 from smaga.nerf4d.warp import SkeletonWarp
 
@@ -32,7 +32,9 @@ def field_spec(cfg: SmagaConfig) -> FieldSpec:
     if c.geometry == "sdf" and not 0 < c.sdf_beta_end <= c.sdf_beta_start:
         raise SmagaError(f"nerf4d.sdf_beta_start={c.sdf_beta_start}, sdf_beta_end={c.sdf_beta_end}:"
                          " need 0 < end <= start (metres)")
-    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res, c.geometry)
+    if c.residual not in RESIDUALS:
+        raise SmagaError(f"nerf4d.residual={c.residual!r}: not one of {', '.join(RESIDUALS)}")
+    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res, c.geometry, c.residual)
 
 
 def run(cfg: SmagaConfig) -> None:

@@ -245,8 +245,9 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
     bar = tqdm(range(cfg.iterations), desc="nerf4d", unit="it", mininterval=2.0)
     for it in bar:
         if it in prune_at and it > 0:
-            occ = refine_occupancy(model, grid, occ, views.times[times.to(views.times.device)],
-                                   cfg.hull_prune_opacity, cfg.hull_prune_margin)
+            at = times.to(views.times.device)
+            occ = refine_occupancy(model, grid, occ, views.times[at], cfg.hull_prune_opacity,
+                                   cfg.hull_prune_margin, warp, views.origins[at])
             near, far = (r.to(near.device) for r in view_ranges(warp, views, grid, occ))
             fg, bg = ray_pools(views, near, far)
             refinements.append({"iteration": float(it), "voxels": float(occ.sum()), "mean_range": mean_range(near, far)})

@@ -11,6 +11,8 @@ the per-bone canonical copies, which keeps the result on the right side of every
 With `skirt` set, points away from the leg bones hand their leg weight to the root (a skirt hangs from
 the waist; smaga.body.bone_weights.skirt_weights), so every blend has k + 1 entries, the last the root's.
 Forward (canonical -> observation), used to carve the hull: x_t = sum_j w_j(x_c) M_tj x_c.
+The camera centre carried by a point's own blend (`eyes` of `canonicalise`, `canonical_eye`) gives the view's
+direction at that point in canonical space, which the across-view residual (smaga.nerf4d.model) needs.
 """
 
 from __future__ import annotations
@@ -86,18 +88,43 @@ class SkeletonWarp:
         return _blend_apply(self.M[v], idx, val, x_c)
 
     @torch.no_grad()
-    def canonicalise(self, x: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
-        """Observed points [V, n, 3] of views [V] -> skeleton-canonicalised points [V, n, 3]."""
+    def canonicalise(
+        self, x: torch.Tensor, views: torch.Tensor, eyes: torch.Tensor | None = None
+    ) -> torch.Tensor | tuple[torch.Tensor, torch.Tensor]:
+        """Observed points [V, n, 3] of views [V] -> skeleton-canonicalised points [V, n, 3].
+
+        eyes: [V, 3] the views' camera centres; given, also returns each view's centre carried by each point's
+        own blend [V, n, 3] (the ray through a point maps to the line through these two, to first order)."""
         assert x.ndim == 3 and x.shape[-1] == 3, f"x {tuple(x.shape)} != [V, n, 3]"
         assert views.shape == (x.shape[0],), f"views {tuple(views.shape)} != [{x.shape[0]}]"
+        assert eyes is None or eyes.shape == (x.shape[0], 3), f"eyes {tuple(eyes.shape)} != [{x.shape[0]}, 3]"
         out = torch.empty_like(x)
+        eye_out = torch.empty_like(x) if eyes is not None else None
         for i, v in enumerate(views.tolist()):
-            idx, val = self.weights(x[i], self.joints[v])
-            out[i] = _blend_apply(self.M_inv[v], idx, val, x[i])
-        return out
+            blend = _blend(self.M_inv[v], *self.weights(x[i], self.joints[v]))
+            out[i] = _apply(blend, x[i])
+            if eye_out is not None:
+                eye_out[i] = _apply(blend, eyes[i].expand_as(x[i]))
+        return out if eye_out is None else (out, eye_out)
+
+    @torch.no_grad()
+    def canonical_eye(self, x_c: torch.Tensor, v: int, eye: torch.Tensor) -> torch.Tensor:
+        """Canonical points [N, 3] -> view v's camera centre eye [3] carried by each point's blend [N, 3]
+        (canonical weights stand in for the posed ones, as in `forward`)."""
+        blend = _blend(self.M_inv[v], *self.canonical_weights(x_c))
+        return _apply(blend, eye.expand_as(x_c))
+
+
+def _blend(M: torch.Tensor, idx: torch.Tensor, val: torch.Tensor) -> torch.Tensor:
+    """[N, 3, 4] blended affine maps sum_k val_k M[idx_k] of per-bone maps M [J, 4, 4], bones idx [N, k]."""
+    return (val[..., None, None] * M[:, :3, :][idx]).sum(1)
+
+
+def _apply(blend: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+    """Affine maps [N, 3, 4] applied to points [N, 3]."""
+    return (blend[..., :3] @ x[..., None])[..., 0] + blend[..., 3]
 
 
 def _blend_apply(M: torch.Tensor, idx: torch.Tensor, val: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
     """sum_k val_k M[idx_k] x for per-bone maps M [J, 4, 4], bones idx [N, k], weights val [N, k], x [N, 3]."""
-    blend = (val[..., None, None] * M[:, :3, :][idx]).sum(1)  # [N, 3, 4]
-    return (blend[..., :3] @ x[..., None])[..., 0] + blend[..., 3]
+    return _apply(_blend(M, idx, val), x)
