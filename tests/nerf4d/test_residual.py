@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import torch
 
+from smaga.bench.cli import main as bench_main
 from smaga.cli import run_stage
 from smaga.config import compose
 from smaga.errors import SmagaError
@@ -90,8 +91,9 @@ def test_checkpoint_keeps_the_residual_and_bad_names_are_one_line_errors(tmp_pat
         field_spec(compose(["nerf4d.residual=along"]))
 
 
-def test_across_view_residual_end_to_end_with_hull_refinement(tmp_path):
-    """Training, hull refinement, the depth maps and the carving all go through the across-view residual."""
+def test_across_view_residual_end_to_end_with_hull_refinement(tmp_path, capsys):
+    """Training, hull refinement, the depth maps, the carving and `smaga bench warp` all go through the
+    across-view residual."""
     subject = make_spinning_ball(tmp_path)
     cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", "nerf4d.residual=across_view",
                    "nerf4d.w_deform=0.1", "nerf4d.hull_prune_at=[0.5]", "nerf4d.hull_prune_opacity=0.05"])
@@ -102,3 +104,12 @@ def test_across_view_residual_end_to_end_with_hull_refinement(tmp_path):
     g = read_ply(tmp_path / "data" / "canonical" / "ball" / "gaussians.ply")
     r = np.linalg.norm(g.means - ball_centre(subject), axis=1)
     assert len(g.means) >= 50 and np.median(np.abs(r - RADIUS)) < 0.05
+    capsys.readouterr()
+    bench_main(["warp", "--stride", "3", "--iterations", "100", "--threads", "1", "--json", f"paths.root={tmp_path}",
+                "subject.name=ball", "profile=tiny"])
+    res = json.loads(capsys.readouterr().out)
+    assert set(res) == {"garment", "body"}
+    # the ground-truth ball translates while its poses say it spins: the skeleton leaves the spin (a turn of
+    # the ball, tens of cm), and even the tiny profile's coarse residual fitted to it removes a good part
+    for part in res.values():
+        assert part["skeleton"]["median_cm"] > 10 and part["fitted"]["median_cm"] < 0.8 * part["skeleton"]["median_cm"]

@@ -1,5 +1,6 @@
 """`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--threads T]` and
-`smaga bench headroom [--modes A,B] [--epochs E] [--threads T] [--json] [overrides ...]`."""
+`smaga bench headroom [--modes A,B] [--epochs E] [--threads T] [--json] [overrides ...]` and
+`smaga bench warp [--stride S] [--iterations I] [--threads T] [--json] [overrides ...]`."""
 
 from __future__ import annotations
 
@@ -28,7 +29,37 @@ def _parser() -> argparse.ArgumentParser:
     h.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     h.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     h.add_argument("overrides", nargs="*", help="config overrides, e.g. paths.root=DIR subject=skirt_long")
+    w = sub.add_parser("warp", help="a trained 4D NeRF's warp against the ground-truth motion (synthetic subjects)")
+    w.add_argument("--stride", type=int, default=6, help="every k-th training view is scored")
+    w.add_argument("--iterations", type=int, default=600, help="Adam steps of the residual fitted to the truth")
+    w.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    w.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    w.add_argument("overrides", nargs="*", help="config overrides, e.g. paths.root=DIR subject=skirt_long")
     return p
+
+
+def warp(args: argparse.Namespace) -> None:
+    import torch
+
+    from smaga.bench.warp import run
+    from smaga.config import compose
+    from smaga.runtime import configure_torch
+
+    if args.threads <= 0:
+        raise SmagaError("bench warp: --threads must be positive")
+    cfg = compose(args.overrides)
+    configure_torch(args.threads, cfg.device)
+    torch.manual_seed(0)
+    res = run(cfg, args.stride, args.iterations)
+    if args.json:
+        json.dump(res, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return
+    print(f"{cfg.subject.name}: ground-truth vertices carried to the canonical frame, distance to their canonical "
+          "position (cm), median / p90")
+    for part, rows in res.items():
+        cells = "  ".join(f"{k} {r['median_cm']:5.1f} / {r['p90_cm']:5.1f}" for k, r in rows.items())
+        print(f"{part:>8}: {cells}")
 
 
 def headroom(args: argparse.Namespace) -> None:
@@ -63,6 +94,8 @@ def main(argv: list[str]) -> None:
     args = _parser().parse_args(argv)
     if args.what == "headroom":
         return headroom(args)
+    if args.what == "warp":
+        return warp(args)
     if min(args.n) <= 0 or min(args.sizes) <= 0 or args.repeats <= 0 or args.torch_repeats <= 0 or args.threads <= 0:
         raise SmagaError("bench render: --n, --sizes, --repeats, --torch-repeats and --threads must be positive")
     from smaga.bench.render import run_cell
