@@ -28,6 +28,8 @@ iterations: 2000
 rays: 1024
 views_per_batch: 16
 samples: 24
+progressive_until: 0.0
+progressive_window: 0.1
 bg_fraction: 0.2
 pixel_jitter: false
 lr: 0.02

@@ -3,8 +3,9 @@
 import numpy as np
 import torch
 
+from smaga.nerf4d.config import NeRF4DConfig
 from smaga.nerf4d.hull import project
-from smaga.nerf4d.train import jitter_dirs, pixel_dirs, pixel_steps
+from smaga.nerf4d.train import jitter_dirs, pixel_dirs, pixel_steps, sample_rays, time_window
 from tests.conftest import look_at_camera
 
 SIZE = 16
@@ -62,3 +63,28 @@ def test_jittered_hits_of_a_ball_average_to_its_pixel_coverage():
             assert abs(float(hits.double().mean()) - area) < 0.015, (u, v, area)
             checked += 1
     assert checked >= 4
+
+
+def test_the_progressive_window_grows_from_the_canonical_frames_to_all():
+    cfg = NeRF4DConfig()
+    assert [time_window(cfg, f, 101) for f in (0.0, 0.5, 1.0)] == [100, 100, 100]  # off by default
+    cfg = NeRF4DConfig(progressive_until=0.5, progressive_window=0.1)
+    got = [time_window(cfg, f, 101) for f in (0.0, 0.25, 0.5, 0.8)]
+    assert got == [10, 55, 100, 100]  # 10 % of the frames, halfway (55 %), all from progressive_until on
+    assert time_window(NeRF4DConfig(progressive_until=0.5, progressive_window=0.0), 0.0, 101) == 1
+
+
+def test_rays_are_drawn_only_from_allowed_views():
+    fg = [torch.arange(20) for _ in range(8)]
+    bg = [torch.arange(20, 30) for _ in range(8)]
+    cfg = NeRF4DConfig(views_per_batch=6, rays=60)
+    allowed = torch.tensor([True, False, True, True, False, False, False, True])
+    gen = torch.Generator().manual_seed(0)
+    seen = set()
+    for _ in range(20):
+        views, pix = sample_rays(fg, bg, cfg, gen, allowed)
+        assert allowed[views].all() and pix.shape == (len(views), 60 // len(views))
+        seen |= set(views.tolist())
+    assert seen == {0, 2, 3, 7}
+    views, _ = sample_rays(fg, bg, cfg, gen)
+    assert len(views) == 6  # without a mask every view may be drawn

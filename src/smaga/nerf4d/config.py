@@ -57,6 +57,11 @@ class NeRF4DConfig:
     rays: int = 1024  # rays per iteration
     views_per_batch: int = 16  # frames per iteration (rays split evenly between them)
     samples: int = 24  # samples per ray between the hull's near and far depth
+    # progressive time window (default off): batches draw only views up to a time that grows linearly from
+    # progressive_window of the frames (from the canonical one) to all of them by progressive_until of training,
+    # so the canonical shape forms from the frames near the canonical one and later frames must deform to it
+    progressive_until: float = 0.0
+    progressive_window: float = 0.1
     bg_fraction: float = 0.2  # share of rays from pixels inside the hull's footprint but outside the mask
     # each training ray through a uniform random point of its pixel instead of its centre: the frames and masks
     # are pixel averages (anti-aliased), which a sharp surface matches in expectation only over the pixel's area;

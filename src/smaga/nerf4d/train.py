@@ -121,9 +121,22 @@ def ray_pools(views: Views, near: torch.Tensor, far: torch.Tensor) -> tuple[list
     return fg, bg
 
 
-def sample_rays(fg, bg, cfg: NeRF4DConfig, gen: torch.Generator) -> tuple[torch.Tensor, torch.Tensor]:
-    """views [Vb] and pixel indices [Vb, R]: (1 - bg_fraction) foreground rays, the rest background."""
-    usable = torch.as_tensor([v for v in range(len(fg)) if len(fg[v]) + len(bg[v]) > 0])
+def time_window(cfg: NeRF4DConfig, frac: float, n_times: int) -> int:
+    """The last warp time training may draw views from at `frac` of training: all of them, or with
+    cfg.progressive_until > 0, a window from the canonical frame that grows linearly from
+    cfg.progressive_window of the frames to all of them by that fraction of training."""
+    if cfg.progressive_until <= 0:
+        return n_times - 1
+    share = cfg.progressive_window + (1 - cfg.progressive_window) * min(frac / cfg.progressive_until, 1.0)
+    return max(int(round(share * (n_times - 1))), 1)
+
+
+def sample_rays(fg, bg, cfg: NeRF4DConfig, gen: torch.Generator,
+                allowed: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """views [Vb] and pixel indices [Vb, R]: (1 - bg_fraction) foreground rays, the rest background.
+    allowed: [V] bool, the views that may be drawn (all when None)."""
+    usable = torch.as_tensor([v for v in range(len(fg)) if len(fg[v]) + len(bg[v]) > 0
+                              and (allowed is None or bool(allowed[v]))])
     Vb = min(cfg.views_per_batch, len(usable))
     views = usable[torch.randperm(len(usable), generator=gen)[:Vb]]
     R = max(cfg.rays // Vb, 1)
@@ -256,7 +269,10 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
             g["lr"] = cfg.lr * (cfg.lr_final_ratio + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
         if model.spec.geometry == "sdf":
             model.field.beta.fill_(sdf_beta(cfg, frac))
-        vids, pix = sample_rays(fg, bg, cfg, gen)
+        allowed = None
+        if cfg.progressive_until > 0:  # views from the canonical frame's neighbourhood first (docs/pgi.md)
+            allowed = views.times.cpu() <= time_window(cfg, frac, warp.n_views)
+        vids, pix = sample_rays(fg, bg, cfg, gen, allowed)
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
         if steps is not None:  # [V, 2, 3]
             d = jitter_dirs(d, steps[vids.to(steps.device)], gen)
