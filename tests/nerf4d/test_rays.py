@@ -1,11 +1,13 @@
 """Training rays of the 4D NeRF: pixel steps and sub-pixel jitter against projection and a pixel-area oracle."""
 
 import numpy as np
+import pytest
 import torch
 
+from smaga.errors import SmagaError
 from smaga.nerf4d.config import NeRF4DConfig
 from smaga.nerf4d.hull import project
-from smaga.nerf4d.train import jitter_dirs, pixel_dirs, pixel_steps, sample_rays, time_window
+from smaga.nerf4d.train import jitter_dirs, pixel_dirs, pixel_steps, sample_rays, time_window, train
 from tests.conftest import look_at_camera
 
 SIZE = 16
@@ -88,3 +90,9 @@ def test_rays_are_drawn_only_from_allowed_views():
     assert seen == {0, 2, 3, 7}
     views, _ = sample_rays(fg, bg, cfg, gen)
     assert len(views) == 6  # without a mask every view may be drawn
+
+
+def test_a_bad_progressive_window_is_a_one_line_error():
+    cfg = NeRF4DConfig(progressive_until=0.5, progressive_window=1.5)
+    with pytest.raises(SmagaError, match="nerf4d.progressive_until=0.5, progressive_window=1.5: expected shares"):
+        train(None, None, None, None, None, None, None, cfg, seed=0)

@@ -50,7 +50,7 @@ class NeRF4DConfig:
     deform_res: int = 16  # offset grid points along each side of the canonical box
     # "free": a 3D offset; "across_view": its component along the view's ray at the point is removed, so the
     # residual may carry a swing across the rays (what the silhouettes see) but never give a frame its own
-    # depth (smaga.nerf4d.model; docs/pgi.md "An across-view residual")
+    # depth (smaga.nerf4d.model; docs/pgi.md "What the residual learns": it did not help)
     residual: str = "free"
     # ray batches and sampling
     iterations: int = 2000
@@ -60,6 +60,7 @@ class NeRF4DConfig:
     # progressive time window (default off): batches draw only views up to a time that grows linearly from
     # progressive_window of the frames (from the canonical one) to all of them by progressive_until of training,
     # so the canonical shape forms from the frames near the canonical one and later frames must deform to it
+    # (docs/pgi.md "What the residual learns": it did not help)
     progressive_until: float = 0.0
     progressive_window: float = 0.1
     bg_fraction: float = 0.2  # share of rays from pixels inside the hull's footprint but outside the mask

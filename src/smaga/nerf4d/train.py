@@ -245,6 +245,9 @@ class Fit:
 def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torch.Tensor, near: torch.Tensor,
           far: torch.Tensor, cfg: NeRF4DConfig, seed: int, live=None) -> Fit:
     """Optimise the model in place, refining the hull at `prune_iterations(cfg)` (docs/pgi.md)."""
+    if cfg.progressive_until > 1 or not 0 <= cfg.progressive_window <= 1:
+        raise SmagaError(f"nerf4d.progressive_until={cfg.progressive_until}, progressive_window="
+                         f"{cfg.progressive_window}: expected shares of training and of the frames, at most 1")
     fg, bg = ray_pools(views, near, far)
     if not any(len(f) for f in fg):
         raise SmagaError("nerf4d: no foreground pixel of any training frame lies inside the visual hull")
