@@ -2,8 +2,9 @@
 
 Observed point x at view v (time t_v):  x_sk = skeleton_canonicalise(x, v);  x_c = x_sk + delta(x_sk, t_v);
 density and colour = canonical_field(x_c, t_v). With the `across_view` residual, delta loses its component along
-the view's ray at x_sk: one camera pins where a surface lies across its rays (the silhouette), not along them. Samples whose x_sk falls outside the visual hull are empty by
-construction (the field is never evaluated there), which is what makes CPU training affordable.
+the view's ray at x_sk: one camera pins where a surface lies across its rays (the silhouette), not along them.
+Samples whose x_sk falls outside the visual hull are empty by construction (the field is never evaluated there),
+which is what makes CPU training affordable.
 """
 
 from __future__ import annotations
