@@ -50,7 +50,7 @@ def test_the_skeleton_row_is_the_swing_and_a_fitted_residual_removes_it():
     with torch.no_grad():
         err = (fitted.offset(c.x_sk, c.times) - c.target).norm(dim=-1)
     assert float(err.median()) < 0.1 * float(c.target.norm(dim=-1).median())
-    assert float(model.deform.volume.abs().max()) == 0.0  # the checkpoint's own residual is left alone
+    assert float(model.deform.volume.detach().abs().max()) == 0.0  # the checkpoint's own residual is left alone
 
 
 def test_run_checks_its_arguments_and_needs_ground_truth(tmp_path, ball_subject):

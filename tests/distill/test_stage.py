@@ -69,19 +69,6 @@ def test_distill_without_nerf4d_names_the_checkpoint(tmp_path):
     assert not (tmp_path / "data" / "canonical").exists()
 
 
-def test_nerf4d_hull_refinement_shrinks_the_hull_and_keeps_the_ball(tmp_path):
-    """nerf4d.hull_prune_at on: the hull shrinks and the ball still renders through the refined hull."""
-    make_spinning_ball(tmp_path)
-    cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", "nerf4d.hull_prune_at=[0.5]",
-                   "nerf4d.hull_prune_opacity=0.05"])
-    run_stage("nerf4d", cfg)
-    m = json.loads((tmp_path / "models" / "nerf4d" / "ball" / "metrics.json").read_text())
-    steps = m["hull_refinements"]
-    assert [s["iteration"] for s in steps] == [0.0, 60.0]
-    assert steps[1]["voxels"] < steps[0]["voxels"]
-    assert m["hull_voxels"] == steps[1]["voxels"] and m["silhouette_iou_mean"] > 0.8
-
-
 def test_silhouette_test_keeps_the_ball_and_drops_points_beside_it(pgi_run):
     import torch
 

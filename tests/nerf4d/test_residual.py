@@ -92,14 +92,16 @@ def test_checkpoint_keeps_the_residual_and_bad_names_are_one_line_errors(tmp_pat
 
 
 def test_across_view_residual_end_to_end_with_hull_refinement(tmp_path, capsys):
-    """Training, hull refinement, the depth maps, the carving and `smaga bench warp` all go through the
-    across-view residual."""
+    """Training, hull refinement (nerf4d.hull_prune_at: the hull shrinks and the ball still renders through it),
+    the depth maps, the carving and `smaga bench warp` all go through the across-view residual."""
     subject = make_spinning_ball(tmp_path)
     cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", "nerf4d.residual=across_view",
                    "nerf4d.w_deform=0.1", "nerf4d.hull_prune_at=[0.5]", "nerf4d.hull_prune_opacity=0.05"])
     run_stage("nerf4d", cfg)
     m = json.loads((tmp_path / "models" / "nerf4d" / "ball" / "metrics.json").read_text())
-    assert m["silhouette_iou_mean"] > 0.8 and m["hull_refinements"][1]["voxels"] < m["hull_refinements"][0]["voxels"]
+    steps = m["hull_refinements"]  # the refinement after half of the tiny profile's 120 iterations shrinks the hull
+    assert [s["iteration"] for s in steps] == [0.0, 60.0] and steps[1]["voxels"] < steps[0]["voxels"]
+    assert m["hull_voxels"] == steps[1]["voxels"] and m["silhouette_iou_mean"] > 0.8
     run_stage("distill", cfg)
     g = read_ply(tmp_path / "data" / "canonical" / "ball" / "gaussians.ply")
     r = np.linalg.norm(g.means - ball_centre(subject), axis=1)
