@@ -50,7 +50,8 @@ def carry(model: NeRF4D, warp: SkeletonWarp, views: Views, verts: np.ndarray, fr
         x = torch.as_tensor(np.asarray(verts[frames[t]]), dtype=torch.float32)
         x_sk, eye_sk = (a[0] for a in warp.canonicalise(x[None], torch.tensor([t]), views.origins[v][None]))
         ts = torch.full((len(x),), t, dtype=torch.long)
-        parts.append((x_sk, model.offset(x_sk, ts, eye_sk if model.needs_eye else None), eye_sk, ts, canon - x_sk))
+        # a free residual ignores the eye, an across-view one needs it: always passed
+        parts.append((x_sk, model.offset(x_sk, ts, eye_sk), eye_sk, ts, canon - x_sk))
     return Carried(*(torch.cat([p[i] for p in parts]) for i in range(5)))
 
 
@@ -63,7 +64,7 @@ def fit_residual(model: NeRF4D, x_sk: torch.Tensor, eye_sk: torch.Tensor, times:
         fitted.deform.volume.zero_()
     opt = torch.optim.Adam(fitted.deform.parameters(), lr=lr, eps=1e-15)
     for _ in range(iterations):
-        off = fitted.offset(x_sk, times, eye_sk if fitted.needs_eye else None)
+        off = fitted.offset(x_sk, times, eye_sk)
         loss = ((off - target).pow(2).sum(-1).mean() + w_tv * fitted.deform.tv()
                 + w_time * fitted.deform.time_smoothness())
         opt.zero_grad()
@@ -97,11 +98,12 @@ def run(cfg: SmagaConfig, stride: int, iterations: int, lr: float = 0.02) -> dic
         verts = subject.gt(f"{part}_vertices")
         pick = np.unique(np.linspace(0, verts.shape[1] - 1, min(MAX_VERTICES, verts.shape[1])).round().astype(int))
         verts = verts[:, pick]
-        held, fit = carry(model, warp, views, verts, frames, scored), carry(model, warp, views, verts, frames, fitted_on)
+        held = carry(model, warp, views, verts, frames, scored)
+        fit = carry(model, warp, views, verts, frames, fitted_on)
         fitted = fit_residual(model, fit.x_sk, fit.eye_sk, fit.times, fit.target, cfg.nerf4d.w_deform_tv,
                               cfg.nerf4d.w_deform_time, iterations, lr)
         with torch.no_grad():
-            off_fit = fitted.offset(held.x_sk, held.times, held.eye_sk if fitted.needs_eye else None)
+            off_fit = fitted.offset(held.x_sk, held.times, held.eye_sk)
         out[part] = {
             "skeleton": _summary(held.target.norm(dim=-1)),
             "residual": _summary((held.target - held.offset).norm(dim=-1)),

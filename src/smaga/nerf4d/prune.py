@@ -37,11 +37,12 @@ def voxel_max_opacity(model: NeRF4D, grid: Grid, occupancy: torch.Tensor, times:
     centres = grid.centres()[occupancy.flatten().cpu()].to(dev)
     pts = (centres[:, None] + grid.voxel * _sub_voxel_offsets(sub).to(dev)).reshape(-1, 3)  # [K * s, 3]
     best = torch.zeros(pts.shape[0], device=dev)
-    for i, t in enumerate(times.tolist()):
-        for s in range(0, pts.shape[0], chunk):
-            x = pts[s : s + chunk]
+    for s in range(0, pts.shape[0], chunk):
+        x = pts[s : s + chunk]
+        w = warp.canonical_weights(x) if model.needs_eye else None  # the same at every time
+        for i, t in enumerate(times.tolist()):
             v = torch.full((x.shape[0],), int(t), dtype=torch.long, device=dev)
-            eye_sk = warp.canonical_eye(x, int(t), eyes[i]) if model.needs_eye else None
+            eye_sk = warp.canonical_eye(x, int(t), eyes[i], w) if model.needs_eye else None
             sigma = model.canonical(x + model.offset(x, v, eye_sk), v)[0]
             best[s : s + chunk] = torch.maximum(best[s : s + chunk], sigma)
     sigma_max = best.reshape(centres.shape[0], -1).amax(1)

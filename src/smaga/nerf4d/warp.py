@@ -108,10 +108,11 @@ class SkeletonWarp:
         return out if eye_out is None else (out, eye_out)
 
     @torch.no_grad()
-    def canonical_eye(self, x_c: torch.Tensor, v: int, eye: torch.Tensor) -> torch.Tensor:
+    def canonical_eye(self, x_c: torch.Tensor, v: int, eye: torch.Tensor,
+                      weights: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor:
         """Canonical points [N, 3] -> view v's camera centre eye [3] carried by each point's blend [N, 3]
-        (canonical weights stand in for the posed ones, as in `forward`)."""
-        blend = _blend(self.M_inv[v], *self.canonical_weights(x_c))
+        (canonical weights stand in for the posed ones, as in `forward`; reusable across views)."""
+        blend = _blend(self.M_inv[v], *(self.canonical_weights(x_c) if weights is None else weights))
         return _apply(blend, eye.expand_as(x_c))
 
 
