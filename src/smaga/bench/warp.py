@@ -3,9 +3,10 @@
 Every `stride`-th training view's ground-truth vertices (garment and body, the same vertex at every frame) are
 carried into canonical space as the NeRF carries its samples (skeleton, then skeleton + the learned residual)
 and compared with the same vertices at the canonical frame. A third row fits a fresh residual of the
-checkpoint's own form (`deform_res`, time slices, across-view or free) directly to the ground truth on the
-other training views, with the nerf4d's offset smoothness weights, and scores it on the held-out ones: what
-the residual could carry if the images taught it the swing. See docs/pgi.md ("What the residual learns").
+checkpoint's own form (`deform_res`; time slices, free or across-view, or motion features) directly to the
+ground truth on the other training views, with the nerf4d's offset smoothness weights, and scores it on the
+held-out ones: what the residual could carry if the images taught it the swing. See docs/pgi.md ("What the
+residual learns").
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from smaga.distill.depth import warp_of
 from smaga.errors import SmagaError
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.model import CHECKPOINT, NeRF4D, load_checkpoint
-from smaga.nerf4d.train import Views, load_views
+from smaga.nerf4d.train import Views, load_views, param_groups
 from smaga.nerf4d.warp import SkeletonWarp
 
 PARTS = ("garment", "body")
@@ -62,7 +63,8 @@ def fit_residual(model: NeRF4D, x_sk: torch.Tensor, eye_sk: torch.Tensor, times:
     fitted = copy.deepcopy(model)
     with torch.no_grad():
         fitted.deform.volume.zero_()
-    opt = torch.optim.Adam(fitted.deform.parameters(), lr=lr, eps=1e-15)
+    group = param_groups(fitted, lr)[-1]  # the offset volume's group (the motion residual's learns at lr / K)
+    opt = torch.optim.Adam(fitted.deform.parameters(), lr=group["lr"], eps=1e-15)
     for _ in range(iterations):
         off = fitted.offset(x_sk, times, eye_sk)
         loss = ((off - target).pow(2).sum(-1).mean() + w_tv * fitted.deform.tv()

@@ -51,7 +51,11 @@ class NeRF4DConfig:
     # "free": a 3D offset; "across_view": its component along the view's ray at the point is removed, so the
     # residual may carry a swing across the rays (what the silhouettes see) but never give a frame its own
     # depth (smaga.nerf4d.model; docs/pgi.md "What the residual learns": it did not help)
+    # "motion": delta(x, t) = sum_k z_k(t) B_k(x), linear in the root's recent motion z(t) (velocities and
+    # their moving averages over motion_taus frames, gravity; smaga.nerf4d.motion): a swing driven by the
+    # pelvis, with no per-frame freedom (docs/pgi.md "A motion-driven residual")
     residual: str = "free"
+    motion_taus: list[float] = field(default_factory=lambda: [3.0, 8.0, 20.0])
     # ray batches and sampling
     iterations: int = 2000
     rays: int = 1024  # rays per iteration

@@ -164,6 +164,40 @@ class OffsetVolume(nn.Module):
         return (v[:, :, :, 2:] - 2 * v[:, :, :, 1:-1] + v[:, :, :, :-2]).pow(2).mean()
 
 
+class MotionOffset(nn.Module):
+    """Residual offset (metres) linear in per-frame motion features: delta(x, z) = sum_k z_k B_k(x).
+
+    B is a coarse 3D grid of K offset fields ([1, 3K, R, R, R], trilinear), z the frame's motion features
+    (smaga.nerf4d.motion; zero at the canonical frame, so its deformation is the identity). One grid_sample call
+    of 3K channels per point; it starts at zero (training begins from the pure skeleton warp). Unlike
+    `OffsetVolume`, no frame has an offset of its own: a frame's residual follows from its motion alone.
+    """
+
+    def __init__(self, res: int, n_features: int) -> None:
+        super().__init__()
+        assert res >= 2 and n_features >= 1, f"res {res}, n_features {n_features}"
+        self.res, self.n_features = res, n_features
+        self.volume = nn.Parameter(torch.zeros(1, 3 * n_features, res, res, res))
+
+    def forward(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
+        """x [n, 3] in [-1, 1], z [n, K] motion features -> offset [n, 3] in metres."""
+        assert x.ndim == 2 and x.shape[1] == 3, f"x {tuple(x.shape)} != [n, 3]"
+        assert z.shape == (x.shape[0], self.n_features), f"z {tuple(z.shape)} != [{x.shape[0]}, {self.n_features}]"
+        grid = x[None, :, None, None]  # [1, n, 1, 1, 3] (W, H, D) = (x, y, z)
+        b = F.grid_sample(self.volume, grid, mode="bilinear", padding_mode="border", align_corners=True)
+        b = b[0, :, :, 0, 0].T.reshape(-1, self.n_features, 3)  # [n, K, 3]
+        return torch.einsum("nk,nkc->nc", z, b)
+
+    def tv(self) -> torch.Tensor:
+        """Mean squared spatial neighbour difference of the K offset fields."""
+        v = self.volume[0]
+        return sum((d[1:] - d[:-1]).pow(2).mean() for d in (v.movedim(a, 0) for a in (1, 2, 3)))
+
+    def time_smoothness(self) -> torch.Tensor:
+        """Zero: the residual is as smooth in time as the motion features (moving averages of velocities)."""
+        return self.volume.sum() * 0.0
+
+
 class _TruncExp(torch.autograd.Function):
     """exp with its gradient clamped (Instant-NGP / K-Planes): no overflow from a large density logit."""
 

@@ -3,13 +3,15 @@
 Observed point x at view v (time t_v):  x_sk = skeleton_canonicalise(x, v);  x_c = x_sk + delta(x_sk, t_v);
 density and colour = canonical_field(x_c, t_v). With the `across_view` residual, delta loses its component along
 the view's ray at x_sk: one camera pins where a surface lies across its rays (the silhouette), not along them.
+With the `motion` residual, delta is a fixed linear function of the frame's root motion (smaga.nerf4d.motion), so
+no frame has a residual of its own.
 Samples whose x_sk falls outside the visual hull are empty by construction (the field is never evaluated there),
 which is what makes CPU training affordable.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -18,12 +20,13 @@ import torch
 from torch import nn
 
 from smaga.errors import SmagaError
-from smaga.nerf4d.field import CanonicalField, OffsetVolume
+from smaga.nerf4d.field import CanonicalField, MotionOffset, OffsetVolume
 from smaga.nerf4d.hull import Grid
+from smaga.nerf4d.motion import n_features
 from smaga.nerf4d.warp import SkeletonWarp
 
 CHECKPOINT = "checkpoint.pt"
-RESIDUALS = ("free", "across_view")
+RESIDUALS = ("free", "across_view", "motion")
 
 
 @dataclass
@@ -36,7 +39,8 @@ class FieldSpec:
     time_res: int
     deform_res: int
     geometry: str = "density"  # or "sdf" (smaga.nerf4d.field.GEOMETRIES); absent from older checkpoints
-    residual: str = "free"  # or "across_view" (RESIDUALS); absent from older checkpoints
+    residual: str = "free"  # or "across_view", "motion" (RESIDUALS); absent from older checkpoints
+    motion_taus: list[float] = field(default_factory=list)  # the motion residual's moving averages (frames)
 
 
 class NeRF4D(nn.Module):
@@ -47,7 +51,12 @@ class NeRF4D(nn.Module):
         self.spec, self.n_times = spec, int(n_times)
         time_res = max(2, min(spec.time_res, self.n_times))
         self.field = CanonicalField(list(spec.plane_res), time_res, spec.features, spec.hidden, spec.geometry)
-        self.deform = OffsetVolume(spec.deform_res, time_res)
+        if spec.residual == "motion":
+            self.deform: OffsetVolume | MotionOffset = MotionOffset(spec.deform_res, n_features(spec.motion_taus))
+            # per-view motion features (smaga.nerf4d.motion), set by `set_motion` and saved with the state
+            self.register_buffer("motion", torch.zeros(self.n_times, self.deform.n_features))
+        else:
+            self.deform = OffsetVolume(spec.deform_res, time_res)
         lo, hi = torch.as_tensor(box_lo, dtype=torch.float32), torch.as_tensor(box_hi, dtype=torch.float32)
         self.register_buffer("centre", (lo + hi) / 2)
         self.register_buffer("radius", ((hi - lo).max() / 2).reshape(()))
@@ -58,6 +67,12 @@ class NeRF4D(nn.Module):
     def time_coord(self, views: torch.Tensor) -> torch.Tensor:
         """View indices [n] -> time in [-1, 1] (view 0, the canonical frame, is -1)."""
         return views.float() * (2.0 / max(self.n_times - 1, 1)) - 1.0
+
+    def set_motion(self, z: torch.Tensor) -> None:
+        """The motion residual's features [n_times, K] of every training view (zero at view 0)."""
+        assert self.spec.residual == "motion", "set_motion: only the motion residual has motion features"
+        assert z.shape == self.motion.shape, f"motion features {tuple(z.shape)} != {tuple(self.motion.shape)}"
+        self.motion.copy_(z)
 
     @property
     def needs_eye(self) -> bool:
@@ -70,6 +85,8 @@ class NeRF4D(nn.Module):
         eye_sk: [n, 3] each point's view's camera centre carried into canonical space by the point's blend
         (`SkeletonWarp.canonicalise(..., eyes)`), needed by the across-view residual: the offset's component along
         the ray (x_sk - eye_sk) is removed, so no frame can move its surface in depth."""
+        if self.spec.residual == "motion":
+            return self.deform(self.normalise(x_sk), self.motion[views])
         off = self.deform(self.normalise(x_sk), self.time_coord(views))
         if not self.needs_eye:
             return off
@@ -186,8 +203,11 @@ def render_rays(
 
 def save_checkpoint(path: Path, model: NeRF4D, grid: Grid, occupancy: torch.Tensor, meta: dict[str, Any]) -> None:
     """Networks, normalisation, hull and provenance in one torch file (loadable with weights_only=True)."""
+    spec = asdict(model.spec)
+    if not spec["motion_taus"]:  # only the motion residual has them; other checkpoints stay as they were
+        del spec["motion_taus"]
     doc = {
-        "spec": asdict(model.spec),
+        "spec": spec,
         "state": model.state_dict(),
         "n_times": model.n_times,
         "box": [(model.centre - model.radius).tolist(), (model.centre + model.radius).tolist()],

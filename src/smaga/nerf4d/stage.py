@@ -19,6 +19,7 @@ from smaga.io.atomic import atomic_dir
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.field import GEOMETRIES
 from smaga.nerf4d.model import CHECKPOINT, RESIDUALS, FieldSpec, NeRF4D, save_checkpoint
+from smaga.nerf4d.motion import motion_features
 from smaga.nerf4d.train import build_hull, load_views, silhouette_iou, train, view_ranges
 from smaga.nerf4d.warp import SkeletonWarp
 
@@ -34,7 +35,10 @@ def field_spec(cfg: SmagaConfig) -> FieldSpec:
                          " need 0 < end <= start (metres)")
     if c.residual not in RESIDUALS:
         raise SmagaError(f"nerf4d.residual={c.residual!r}: not one of {', '.join(RESIDUALS)}")
-    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res, c.geometry, c.residual)
+    if c.residual == "motion" and any(tau < 1 for tau in c.motion_taus):
+        raise SmagaError(f"nerf4d.motion_taus={list(c.motion_taus)}: moving averages need at least 1 frame each")
+    return FieldSpec(list(c.plane_res), c.features, c.hidden, c.time_res, c.deform_res, c.geometry, c.residual,
+                     [float(tau) for tau in c.motion_taus] if c.residual == "motion" else [])
 
 
 def run(cfg: SmagaConfig) -> None:
@@ -58,7 +62,10 @@ def run(cfg: SmagaConfig) -> None:
     box_hi = grid.lo + np.asarray(grid.shape) * grid.voxel
     # the hull and depth ranges are one-off CPU work; training and evaluation run on cfg.device
     device = torch.device(cfg.device)
-    model = NeRF4D(field_spec(cfg), box_lo, box_hi, warp.n_views).to(device)
+    model = NeRF4D(field_spec(cfg), box_lo, box_hi, warp.n_views)
+    if model.spec.residual == "motion":
+        model.set_motion(motion_features(warp, [len(q.frames) for q in split.sequences], model.spec.motion_taus))
+    model = model.to(device)
     warp, views = warp.to(device), views.to(device)
     occ, near, far = occ.to(device), near.to(device), far.to(device)
     out_dir = cfg.paths.models("nerf4d", subject.name)

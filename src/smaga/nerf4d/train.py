@@ -230,6 +230,22 @@ def prune_iterations(cfg: NeRF4DConfig) -> set[int]:
     return {min(int(round(f * cfg.iterations)), cfg.iterations - 1) for f in cfg.hull_prune_at}
 
 
+def param_groups(model: NeRF4D, lr: float) -> list[dict]:
+    """Adam's parameter groups, each with its `base_lr` for the cosine schedule.
+
+    The motion residual's offset at a point is a sum of K feature-weighted basis values, and Adam steps them all
+    the same way for that point's gradient: the offset moves by lr times the features' L1 norm per step. Its
+    volume therefore learns at lr / K (features of unit spread), which moves an offset about as far per step as
+    the free residual's (at lr, the offsets diverged to tens of cm; docs/pgi.md)."""
+    if model.spec.residual != "motion":
+        return [{"params": list(model.parameters()), "lr": lr, "base_lr": lr}]
+    deform = set(id(p) for p in model.deform.parameters())
+    rest = [p for p in model.parameters() if id(p) not in deform]
+    slow = lr / model.deform.n_features
+    return [{"params": rest, "lr": lr, "base_lr": lr},
+            {"params": list(model.deform.parameters()), "lr": slow, "base_lr": slow}]
+
+
 @dataclass
 class Fit:
     """What training leaves: the last logged losses, the (refined) hull and its depth ranges, and a log of the
@@ -252,7 +268,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
     if not any(len(f) for f in fg):
         raise SmagaError("nerf4d: no foreground pixel of any training frame lies inside the visual hull")
     gen = torch.Generator().manual_seed(seed)
-    opt = torch.optim.Adam(model.parameters(), lr=cfg.lr, eps=1e-15)
+    opt = torch.optim.Adam(param_groups(model, cfg.lr), eps=1e-15)
     last: dict[str, float] = {}
     refinements = [{"iteration": 0.0, "voxels": float(occ.sum()), "mean_range": mean_range(near, far)}]
     prune_at = prune_iterations(cfg)
@@ -269,7 +285,8 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
             refinements.append({"iteration": float(it), "voxels": float(occ.sum()), "mean_range": mean_range(near, far)})
         frac = it / max(cfg.iterations - 1, 1)
         for g in opt.param_groups:
-            g["lr"] = cfg.lr * (cfg.lr_final_ratio + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
+            g["lr"] = g["base_lr"] * (cfg.lr_final_ratio
+                                      + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
         if model.spec.geometry == "sdf":
             model.field.beta.fill_(sdf_beta(cfg, frac))
         allowed = None
