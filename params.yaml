@@ -117,6 +117,10 @@ nerf4d:
   time_res: 64
   deform_res: 16
   residual: free
+  motion_taus:
+  - 3.0
+  - 8.0
+  - 20.0
   iterations: 2000
   rays: 1024
   views_per_batch: 16
