@@ -8,10 +8,15 @@ a global turn of 2 pi over the training frames) gives the skeleton warp a full r
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
 
+from smaga.bench.cli import main as bench_main
+from smaga.cli import run_stage
+from smaga.config import SmagaConfig
+from smaga.io.ply import read_ply
 from smaga.io.subject import PreparedSubject, SubjectWriter
 from tests.conftest import make_ball_subject
 
@@ -36,3 +41,18 @@ def ball_centre(subject_dir: Path) -> np.ndarray:
     """[3] the ball's centre at the canonical frame (the first training frame)."""
     s = PreparedSubject(subject_dir)
     return s.poses().transl[s.splits()["train"].frames[0]].astype(np.float64)
+
+
+def distill_and_bench_warp(root: Path, subject: Path, cfg: SmagaConfig, capsys, iterations: int) -> dict:
+    """After `smaga nerf4d` on the spinning ball: distill (its Gaussians must sit on the sphere) and
+    `smaga bench warp` (returns its JSON: {part: {row: {median_cm, p90_cm}}})."""
+    run_stage("distill", cfg)
+    g = read_ply(root / "data" / "canonical" / "ball" / "gaussians.ply")
+    r = np.linalg.norm(g.means - ball_centre(subject), axis=1)
+    assert len(g.means) >= 50 and np.median(np.abs(r - RADIUS)) < 0.05
+    capsys.readouterr()
+    bench_main(["warp", "--stride", "3", "--iterations", str(iterations), "--threads", "1", "--json",
+                f"paths.root={root}", "subject.name=ball", "profile=tiny"])
+    res = json.loads(capsys.readouterr().out)
+    assert set(res) == {"garment", "body"} and all(set(p) == {"skeleton", "residual", "fitted"} for p in res.values())
+    return res

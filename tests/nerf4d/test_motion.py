@@ -1,17 +1,14 @@
 """The motion-driven residual: root motion features and an offset linear in them."""
 
-import json
 
 import numpy as np
 import pytest
 import torch
 from scipy.spatial.transform import Rotation
 
-from smaga.bench.cli import main as bench_main
 from smaga.cli import run_stage
 from smaga.config import compose
 from smaga.errors import SmagaError
-from smaga.io.ply import read_ply
 from smaga.io.subject import Poses
 from smaga.nerf4d.field import MotionOffset
 from smaga.nerf4d.hull import Grid
@@ -20,7 +17,7 @@ from smaga.nerf4d.motion import motion_features, moving_average, n_features, roo
 from smaga.nerf4d.stage import field_spec
 from smaga.nerf4d.train import param_groups
 from smaga.nerf4d.warp import SkeletonWarp
-from tests.nerf4d.ball import RADIUS, ball_centre, make_spinning_ball
+from tests.nerf4d.ball import distill_and_bench_warp, make_spinning_ball
 
 
 def test_root_velocities_of_a_uniform_screw_motion_are_exact():
@@ -147,12 +144,4 @@ def test_motion_residual_end_to_end(tmp_path, capsys):
     model = load_checkpoint(tmp_path / "models" / "nerf4d" / "ball" / "checkpoint.pt")[0]
     assert model.spec.motion_taus == [3.0, 8.0, 20.0] and model.motion[0].abs().max() == 0
     assert model.motion.abs().max() > 0 and model.deform.volume.abs().max() > 0  # it trained
-    run_stage("distill", cfg)
-    g = read_ply(tmp_path / "data" / "canonical" / "ball" / "gaussians.ply")
-    r = np.linalg.norm(g.means - ball_centre(subject), axis=1)
-    assert len(g.means) >= 50 and np.median(np.abs(r - RADIUS)) < 0.05
-    capsys.readouterr()
-    bench_main(["warp", "--stride", "3", "--iterations", "50", "--threads", "1", "--json", f"paths.root={tmp_path}",
-                "subject.name=ball", "profile=tiny"])
-    res = json.loads(capsys.readouterr().out)
-    assert set(res) == {"garment", "body"} and all(set(p) == {"skeleton", "residual", "fitted"} for p in res.values())
+    distill_and_bench_warp(tmp_path, subject, cfg, capsys, iterations=50)

@@ -6,17 +6,15 @@ import numpy as np
 import pytest
 import torch
 
-from smaga.bench.cli import main as bench_main
 from smaga.cli import run_stage
 from smaga.config import compose
 from smaga.errors import SmagaError
-from smaga.io.ply import read_ply
 from smaga.io.subject import Poses
 from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.model import FieldSpec, NeRF4D, load_checkpoint, render_rays, save_checkpoint
 from smaga.nerf4d.stage import field_spec
 from smaga.nerf4d.warp import SkeletonWarp
-from tests.nerf4d.ball import RADIUS, ball_centre, make_spinning_ball
+from tests.nerf4d.ball import distill_and_bench_warp, make_spinning_ball
 from tests.nerf4d.test_warp import _poses
 
 
@@ -102,15 +100,7 @@ def test_across_view_residual_end_to_end_with_hull_refinement(tmp_path, capsys):
     steps = m["hull_refinements"]  # the refinement after half of the tiny profile's 120 iterations shrinks the hull
     assert [s["iteration"] for s in steps] == [0.0, 60.0] and steps[1]["voxels"] < steps[0]["voxels"]
     assert m["hull_voxels"] == steps[1]["voxels"] and m["silhouette_iou_mean"] > 0.8
-    run_stage("distill", cfg)
-    g = read_ply(tmp_path / "data" / "canonical" / "ball" / "gaussians.ply")
-    r = np.linalg.norm(g.means - ball_centre(subject), axis=1)
-    assert len(g.means) >= 50 and np.median(np.abs(r - RADIUS)) < 0.05
-    capsys.readouterr()
-    bench_main(["warp", "--stride", "3", "--iterations", "100", "--threads", "1", "--json", f"paths.root={tmp_path}",
-                "subject.name=ball", "profile=tiny"])
-    res = json.loads(capsys.readouterr().out)
-    assert set(res) == {"garment", "body"}
+    res = distill_and_bench_warp(tmp_path, subject, cfg, capsys, iterations=100)
     # the ground-truth ball translates while its poses say it spins: the skeleton leaves the spin (a turn of
     # the ball, tens of cm), and even the tiny profile's coarse residual fitted to it removes a good part
     for part in res.values():
