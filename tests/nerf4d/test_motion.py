@@ -10,7 +10,7 @@ from smaga.cli import run_stage
 from smaga.config import compose
 from smaga.errors import SmagaError
 from smaga.io.subject import Poses
-from smaga.nerf4d.field import MotionOffset
+from smaga.nerf4d.field import MotionOffset, OffsetVolume
 from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.model import FieldSpec, NeRF4D, load_checkpoint, save_checkpoint
 from smaga.nerf4d.motion import motion_features, moving_average, n_features, root_velocities
@@ -101,7 +101,7 @@ def test_motion_offset_is_linear_in_the_features():
     assert float(mo.time_smoothness().detach()) == 0.0 and float(mo.tv().detach()) > 0
 
 
-def test_checkpoint_keeps_the_features_and_default_checkpoints_are_unchanged(tmp_path):
+def test_checkpoint_keeps_the_features_and_a_free_residual_has_none(tmp_path):
     grid, occ = Grid(lo=np.zeros(3), voxel=0.1, shape=(2, 2, 2)), torch.ones(2, 2, 2, dtype=torch.bool)
     spec = FieldSpec([8], 4, 16, 4, 4, residual="motion", motion_taus=[2.0, 5.0])
     model = NeRF4D(spec, np.zeros(3), np.ones(3), n_times=6)
@@ -116,7 +116,8 @@ def test_checkpoint_keeps_the_features_and_default_checkpoints_are_unchanged(tmp
     torch.testing.assert_close(back.offset(x, views), model.offset(x, views))
     assert back.offset(x, torch.zeros(50, dtype=torch.long)).abs().max() == 0  # the canonical frame
     save_checkpoint(tmp_path / "f.pt", NeRF4D(FieldSpec([8], 4, 16, 4, 4), np.zeros(3), np.ones(3), 6), grid, occ, {})
-    assert "motion_taus" not in torch.load(tmp_path / "f.pt", weights_only=True)["spec"]
+    free = load_checkpoint(tmp_path / "f.pt")[0]
+    assert free.spec.motion_taus == [] and isinstance(free.deform, OffsetVolume) and not hasattr(free, "motion")
     assert field_spec(compose(["nerf4d.residual=motion"])).motion_taus == [3.0, 8.0, 20.0]
     assert field_spec(compose([])).motion_taus == []
     with pytest.raises(SmagaError, match=r"nerf4d.motion_taus=\[0.5\]: moving averages need at least 1 frame"):

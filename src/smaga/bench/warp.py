@@ -22,7 +22,7 @@ from smaga.distill.depth import warp_of
 from smaga.errors import SmagaError
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.model import CHECKPOINT, NeRF4D, load_checkpoint
-from smaga.nerf4d.train import Views, load_views, param_groups
+from smaga.nerf4d.train import Views, load_views
 from smaga.nerf4d.warp import SkeletonWarp
 
 PARTS = ("garment", "body")
@@ -63,8 +63,7 @@ def fit_residual(model: NeRF4D, x_sk: torch.Tensor, eye_sk: torch.Tensor, times:
     fitted = copy.deepcopy(model)
     with torch.no_grad():
         fitted.deform.volume.zero_()
-    group = param_groups(fitted, lr)[-1]  # the offset volume's group (the motion residual's learns at lr / K)
-    opt = torch.optim.Adam(fitted.deform.parameters(), lr=group["lr"], eps=1e-15)
+    opt = torch.optim.Adam(fitted.deform.parameters(), lr=lr * fitted.deform.lr_scale, eps=1e-15)
     for _ in range(iterations):
         off = fitted.offset(x_sk, times, eye_sk)
         loss = ((off - target).pow(2).sum(-1).mean() + w_tv * fitted.deform.tv()

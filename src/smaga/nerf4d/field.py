@@ -123,6 +123,7 @@ class OffsetVolume(nn.Module):
         super().__init__()
         assert res >= 2 and time_res >= 1, f"res {res}, time_res {time_res}"
         self.res, self.time_res = res, max(time_res, 2)
+        self.lr_scale = 1.0  # of the training lr (see MotionOffset)
         self.volume = nn.Parameter(torch.zeros(1, 3, res, res, self.time_res * res))
         free = torch.ones(1, 1, 1, 1, self.time_res * res)
         free[..., :res] = 0.0
@@ -177,6 +178,10 @@ class MotionOffset(nn.Module):
         super().__init__()
         assert res >= 2 and n_features >= 1, f"res {res}, n_features {n_features}"
         self.res, self.n_features = res, n_features
+        # a point's offset sums K basis values that Adam steps the same way for its gradient, so at lr an offset
+        # moves by lr times the features' L1 norm per step: at lr / K (features of unit spread) it moves about as
+        # far as OffsetVolume's (at lr, the offsets diverged to tens of cm; docs/pgi.md)
+        self.lr_scale = 1.0 / n_features
         self.volume = nn.Parameter(torch.zeros(1, 3 * n_features, res, res, res))
 
     def forward(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:

@@ -203,11 +203,8 @@ def render_rays(
 
 def save_checkpoint(path: Path, model: NeRF4D, grid: Grid, occupancy: torch.Tensor, meta: dict[str, Any]) -> None:
     """Networks, normalisation, hull and provenance in one torch file (loadable with weights_only=True)."""
-    spec = asdict(model.spec)
-    if not spec["motion_taus"]:  # only the motion residual has them; other checkpoints stay as they were
-        del spec["motion_taus"]
     doc = {
-        "spec": spec,
+        "spec": asdict(model.spec),
         "state": model.state_dict(),
         "n_times": model.n_times,
         "box": [(model.centre - model.radius).tolist(), (model.centre + model.radius).tolist()],

@@ -231,19 +231,15 @@ def prune_iterations(cfg: NeRF4DConfig) -> set[int]:
 
 
 def param_groups(model: NeRF4D, lr: float) -> list[dict]:
-    """Adam's parameter groups, each with its `base_lr` for the cosine schedule.
-
-    The motion residual's offset at a point is a sum of K feature-weighted basis values, and Adam steps them all
-    the same way for that point's gradient: the offset moves by lr times the features' L1 norm per step. Its
-    volume therefore learns at lr / K (features of unit spread), which moves an offset about as far per step as
-    the free residual's (at lr, the offsets diverged to tens of cm; docs/pgi.md)."""
-    if model.spec.residual != "motion":
+    """Adam's parameter groups, each with its `base_lr` for the cosine schedule: the residual's volume learns at
+    its module's `lr_scale` of lr (the motion residual's at lr / K), everything else at lr."""
+    scale = model.deform.lr_scale
+    if scale == 1.0:
         return [{"params": list(model.parameters()), "lr": lr, "base_lr": lr}]
     deform = set(id(p) for p in model.deform.parameters())
     rest = [p for p in model.parameters() if id(p) not in deform]
-    slow = lr / model.deform.n_features
     return [{"params": rest, "lr": lr, "base_lr": lr},
-            {"params": list(model.deform.parameters()), "lr": slow, "base_lr": slow}]
+            {"params": list(model.deform.parameters()), "lr": lr * scale, "base_lr": lr * scale}]
 
 
 @dataclass
