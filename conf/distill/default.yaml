@@ -8,6 +8,8 @@ surface_frames: 32
 surface_samples: 48
 carve_margin: 0.03
 carve_fraction: 0.5
+carve_quantile: 0.1
+hidden_fraction: 0.9
 silhouette_fraction: 0.95
 silhouette_dilate_px: 1
 n_gaussians: 20000

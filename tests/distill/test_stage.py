@@ -69,6 +69,18 @@ def test_distill_without_nerf4d_names_the_checkpoint(tmp_path):
     assert not (tmp_path / "data" / "canonical").exists()
 
 
+@pytest.mark.parametrize("override, key", [("distill.carve_quantile=0.7", "carve_quantile"),
+                                           ("distill.carve_quantile=0", "carve_quantile"),
+                                           ("distill.carve_fraction=1.5", "carve_fraction")])
+def test_distill_rejects_a_bad_carving_share_before_any_work(tmp_path, override, key):
+    make_spinning_ball(tmp_path, size=24, frames_per_seq=3)
+    cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", override])
+    # checked before the (absent) checkpoint is read
+    with pytest.raises(SmagaError, match=f"distill.{key}: "):
+        run_stage("distill", cfg)
+    assert not (tmp_path / "data" / "canonical").exists()
+
+
 def test_silhouette_test_keeps_the_ball_and_drops_points_beside_it(pgi_run):
     import torch
 

@@ -4,10 +4,13 @@ Classic space carving, run along the training rays so that it needs only the map
 through (world -> skeleton canonical -> + residual), never its inverse (the residual is large, median
 16-18 cm on skirt_long, and the two skeleton blends disagree by tens of cm away from the bones, so a
 canonical voxel cannot be carried back into a view reliably). Each ray's samples more than `margin` in front
-of its termination depth (all of them where it did not terminate) are free space in that view; canonicalised
-at the view's time, they vote for the canonical voxels they land in, once per view. Samples within `margin` of
-the termination depth vote for "surface" instead. A voxel seen through in at least a given share of the
-views that observe it (free or surface) is dropped.
+of its front depth (where `carve_quantile` of its alpha has accumulated; all of them where it did not
+terminate) are free space in that view; canonicalised at the view's time, they vote for the canonical voxels
+they land in, once per view. Samples from `margin` in front of the front depth to `margin` behind the
+termination depth vote for "surface" instead. A voxel seen through in at least a given share of the views
+that observe it (free or surface) is dropped. The front, not the termination depth, ends the free space
+because a fuzzy surface's median lies inside it: carving up to the median cut the true surface in the very
+views that see it face on.
 
 Unlike the surface band (smaga.distill.depth), which keeps a voxel near *any* view's termination point, this
 asks every view, which is what removes matter in front of the surface that one ray's depth put within the band.
@@ -17,6 +20,7 @@ See docs/pgi.md ("Distillation", "Free-space carving").
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import torch
 
@@ -65,33 +69,43 @@ def canonical_voxels(model: NeRF4D, rays: RayDepths, hull: Grid, hull_occ: torch
     return torch.unique((ijk[:, 0] * size[1] + ijk[:, 1]) * size[2] + ijk[:, 2])
 
 
+class Votes(NamedTuple):
+    """Per voxel of a grid [X*Y*Z] int32: in how many views a free / surface / hidden sample lands in it."""
+
+    free: torch.Tensor
+    surface: torch.Tensor
+    hidden: torch.Tensor
+
+
 @torch.no_grad()
 def carve_votes(model: NeRF4D, rays: RayDepths, hull: Grid, hull_occ: torch.Tensor, grid: Grid, margin: float,
-                chunk: int = 4096) -> tuple[torch.Tensor, torch.Tensor]:
-    """Per voxel of `grid` [X*Y*Z] int32: in how many views a free sample / a surface sample lands in it.
+                chunk: int = 4096) -> Votes:
+    """In how many views a free, a surface and a hidden sample lands in each voxel of `grid`.
 
-    Free: more than `margin` in front of the ray's termination depth (the whole hull range where the ray did
-    not terminate); surface: within `margin` of it. Samples are half a grid voxel apart along each ray.
+    Free: more than `margin` in front of the ray's front depth (the whole hull range where the ray did not
+    terminate); surface: from there to `margin` behind its termination depth; hidden: the rest of a terminated
+    ray's hull range. Samples are half a grid voxel apart along each ray.
     """
     n = int(torch.tensor(grid.shape).prod())
-    free, surf = torch.zeros(n, dtype=torch.int32), torch.zeros(n, dtype=torch.int32)
+    votes = Votes(*(torch.zeros(n, dtype=torch.int32) for _ in range(3)))
     step = grid.voxel / 2
     for k in range(len(rays.views)):
         t = int(rays.views.times[k])
         pix = torch.nonzero(rays.near[k] < rays.far[k]).flatten()
-        hit_free, hit_surf = [], []
+        hits: list[list[torch.Tensor]] = [[], [], []]
         for s in range(0, len(pix), chunk):
             p = pix[s : s + chunk]
-            near, far, depth = rays.near[k, p], rays.far[k, p], rays.depth[k, p]
+            near, far, depth, front = rays.near[k, p], rays.far[k, p], rays.depth[k, p], rays.front[k, p]
             o, d = rays.views.origins[k], rays.views.dirs[k, p]
-            fp = segment_samples(o, d, near, torch.minimum(far, depth - margin), step)
-            sp = segment_samples(o, d, torch.maximum(near, depth - margin), torch.minimum(far, depth + margin), step)
-            hit_free.append(canonical_voxels(model, rays, hull, hull_occ, grid, fp, t, o))
-            hit_surf.append(canonical_voxels(model, rays, hull, hull_occ, grid, sp, t, o))
-        if hit_free:
-            free[torch.unique(torch.cat(hit_free))] += 1
-            surf[torch.unique(torch.cat(hit_surf))] += 1
-    return free, surf
+            segments = ((near, torch.minimum(far, front - margin)),
+                        (torch.maximum(near, front - margin), torch.minimum(far, depth + margin)),
+                        (torch.maximum(near, depth + margin), far))  # empty where the ray did not terminate
+            for hit, (a, b) in zip(hits, segments):
+                hit.append(canonical_voxels(model, rays, hull, hull_occ, grid, segment_samples(o, d, a, b, step), t, o))
+        for count, hit in zip(votes, hits):
+            if hit:
+                count[torch.unique(torch.cat(hit))] += 1
+    return votes
 
 
 def carved(free: torch.Tensor, surface: torch.Tensor, fraction: float) -> torch.Tensor:
@@ -103,3 +117,14 @@ def carved(free: torch.Tensor, surface: torch.Tensor, fraction: float) -> torch.
     if not 0.0 < fraction <= 1.0:
         raise SmagaError(f"distill.carve_fraction {fraction}: expected a share of the observing views in (0, 1]")
     return (free >= 1) & (free >= fraction * (free + surface))
+
+
+def interior(votes: Votes, fraction: float) -> torch.Tensor:
+    """[N] bool: voxels hidden behind the surface in at least `fraction` of the views whose rays reach them.
+
+    A surface of a body that turns in front of the camera faces some views and hides behind itself in the
+    others; matter inside it is hidden in nearly all of them, seen only by the rays that end too deep.
+    """
+    if not 0.0 < fraction <= 1.0:
+        raise SmagaError(f"distill.hidden_fraction {fraction}: expected a share of the views in (0, 1]")
+    return (votes.hidden >= 1) & (votes.hidden >= fraction * (votes.free + votes.surface + votes.hidden))

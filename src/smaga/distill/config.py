@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from smaga.errors import SmagaError
+
 
 @dataclass
 class DistillConfig:
@@ -25,6 +27,15 @@ class DistillConfig:
     # 0.5 since the residual is held small (session 5): with a right warp, 0.2 cut the skirt's hem
     carve_margin: float = 0.03
     carve_fraction: float = 0.5
+    # where a ray's free space ends: the depth at which this share of its alpha has accumulated (0.5: the
+    # termination depth, the default before session 14). A fuzzy surface's median lies behind its front, so
+    # carving up to it cut the true surface in the views that see it face on; 0.1 raised coverage by 0.04-0.14
+    # on every preset for -0.002..+0.005 of precision (docs/pgi.md, "Carving from the front")
+    carve_quantile: float = 0.1
+    # interior (smaga.distill.carve.interior): with carving on, also drop voxels that lie more than carve_margin
+    # behind the rays' termination depth in at least this share of the views whose rays reach them; 0 disables.
+    # 0.9 raised precision by 0.011-0.029 on every preset for 0.001-0.016 of coverage (docs/pgi.md, session 14)
+    hidden_fraction: float = 0.9
     # silhouette consistency (smaga.distill.silhouette): drop voxels that project inside the masks, dilated by
     # silhouette_dilate_px, in fewer than silhouette_fraction of the training views; 0 disables. 0.95 / 1 px
     # raised precision by 0.06-0.08 on every preset for at most 0.007 of coverage (docs/pgi.md, session 9)
@@ -34,3 +45,14 @@ class DistillConfig:
     template_gaussians: int = 20000  # Gaussians sampled on the body surface for template.ply
     opacity: float = 0.1  # initial opacity of every Gaussian (3DGS's usual start)
     eval_radius: float = 0.03  # metres: the coverage / precision distance of pgi_metrics.json
+
+    def check(self) -> None:
+        """Raise SmagaError naming the field when a value is outside its domain."""
+        if not 0.0 < self.carve_fraction <= 1.0:
+            raise SmagaError(f"distill.carve_fraction: {self.carve_fraction} is not a share of the observing views "
+                             "in (0, 1]")
+        if not 0.0 <= self.hidden_fraction <= 1.0:
+            raise SmagaError(f"distill.hidden_fraction: {self.hidden_fraction} is not a share of the views in [0, 1]")
+        if not 0.0 < self.carve_quantile <= 0.5:
+            raise SmagaError(f"distill.carve_quantile: {self.carve_quantile} is not a share of a ray's alpha in "
+                             "(0, 0.5] (free space ends at or before the termination depth)")

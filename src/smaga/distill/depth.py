@@ -29,12 +29,15 @@ class RayDepths:
     points: [P, 3] canonical termination points of the rays with alpha > 0.5.
     depth: [K, H*W] camera depth of each pixel's termination point; +inf where the ray did not terminate
         (alpha <= 0.5, or a pixel the hull does not cover, which the NeRF renders empty by construction).
+    front: [K, H*W] camera depth where `front_quantile` of the ray's alpha has accumulated (equal to depth at
+        0.5; +inf where depth is): where free-space carving stops.
     near, far: [K, H*W] the hull's depth range per pixel (near > far where the hull is absent).
     views: the K (camera, time) views; warp: the skeleton warp the NeRF was trained through.
     """
 
     points: np.ndarray
     depth: torch.Tensor
+    front: torch.Tensor
     near: torch.Tensor
     far: torch.Tensor
     views: Views
@@ -56,18 +59,20 @@ def select_views(allv: Views, used: list[int]) -> Views:
 
 @torch.no_grad()
 def ray_depths(model: NeRF4D, warp: SkeletonWarp, train_views: Views, hull: Grid, hull_occ: torch.Tensor,
-               views_used: torch.Tensor, samples: int, chunk: int = 16384) -> RayDepths:
+               views_used: torch.Tensor, samples: int, front_quantile: float = 0.5, chunk: int = 16384) -> RayDepths:
     """Render every hull-covered pixel of the given training views: termination points and depth maps.
 
     Args:
         warp, train_views: the checkpoint's skeleton warp (`warp_of`) and its (camera, frame) training views.
         views_used: [K] indices into train_views.
         samples: mid-point samples per ray between the hull's near and far depth.
+        front_quantile: the share of a ray's alpha in front of its `front` depth.
     """
     assert views_used.ndim == 1, f"views_used {tuple(views_used.shape)} != [K]"
     views = select_views(train_views, views_used.tolist())
     near, far = view_ranges(warp, views, hull, hull_occ)
     depth = torch.full(near.shape, float("inf"))
+    front = depth.clone()
     out = []
     for v in range(len(views)):
         pix = torch.nonzero(near[v] < far[v]).flatten()
@@ -75,10 +80,11 @@ def ray_depths(model: NeRF4D, warp: SkeletonWarp, train_views: Views, hull: Grid
             p = pix[s : s + chunk][None]
             o, d, n, f, _, _ = gather_rays(views, torch.tensor([v]), p, near, far)
             r = render_rays(model, warp, hull, hull_occ, o, d, n, f, views.times[v : v + 1], samples,
-                            with_colour=False, with_surface=True)
+                            with_colour=False, with_surface=True, front_quantile=front_quantile)
             hit = r["alpha"][0] > 0.5
             out.append(r["surface"][0][hit])
             depth[v, p[0][hit]] = r["depth"][0][hit]
+            front[v, p[0][hit]] = r["front_depth"][0][hit]
     points = torch.cat(out).numpy() if out else np.zeros((0, 3), np.float32)
-    return RayDepths(points=points, depth=depth, near=near, far=far, views=views, warp=warp)
+    return RayDepths(points=points, depth=depth, front=front, near=near, far=far, views=views, warp=warp)
 

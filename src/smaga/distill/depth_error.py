@@ -3,8 +3,8 @@
 Precision at the canonical frame says *that* centres are off; this says *where*: each training ray's
 termination depth (the median-weight sample, `smaga.distill.depth`) against the camera depth of the visible
 ground-truth surface at that pixel and frame (z-buffer of body + garment by the benchmark's own rasteriser).
-On skirt_long the error is mostly in front of the surface: a monocular camera that sees the body turn by
-+-25 degrees constrains depth only weakly (docs/pgi.md, "Where the depth goes wrong").
+On skirt_long the error is mostly in front of the surface: one camera pins depth only through the frames'
+consistency, which each frame's own shape can escape (docs/pgi.md, "Where the depth goes wrong").
 """
 
 from __future__ import annotations

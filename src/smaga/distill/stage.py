@@ -20,7 +20,7 @@ from scipy.spatial import cKDTree
 
 from smaga.config import SmagaConfig
 from smaga.distill.config import DistillConfig
-from smaga.distill.carve import carve_votes, carved
+from smaga.distill.carve import carve_votes, carved, interior
 from smaga.distill.depth import RayDepths, ray_depths, warp_of
 from smaga.distill.depth_error import depth_metrics, signed_depth_errors
 from smaga.distill.grid import (
@@ -78,12 +78,16 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     keep = threshold_shell(density.reshape(grid.shape).numpy(), c.threshold, c.shell / grid.voxel).reshape(-1)
     if rays is not None and c.surface_band > 0 and keep.any():
         keep[np.flatnonzero(keep)] = near_surface(x[keep].numpy(), rays.points, c.surface_band)
-    n_carved = 0
+    n_carved = n_interior = 0
     if rays is not None and c.carve_margin > 0 and keep.any():
-        free, surface = carve_votes(model.cpu(), rays, hull, hull_occ, grid, c.carve_margin)
-        drop = keep & carved(free, surface, c.carve_fraction).numpy()
+        votes = carve_votes(model.cpu(), rays, hull, hull_occ, grid, c.carve_margin)
+        drop = keep & carved(votes.free, votes.surface, c.carve_fraction).numpy()
         keep &= ~drop
         n_carved = int(drop.sum())
+        if c.hidden_fraction > 0:
+            drop = keep & interior(votes, c.hidden_fraction).numpy()
+            keep &= ~drop
+            n_interior = int(drop.sum())
         model = model.to(device)
     n_outside = 0
     if consistent is not None and keep.any():
@@ -93,9 +97,10 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     if not keep.any():
         raise SmagaError(
             f"distill: no voxel has time-averaged density above {c.threshold}/m (max {float(density.max()):.1f}/m)"
-            f" within {c.surface_band} m of a ray's termination point, not carved ({n_carved} carved) and inside the"
-            f" silhouettes ({n_outside} outside); lower distill.threshold, widen distill.surface_band, raise"
-            " distill.carve_fraction, lower distill.silhouette_fraction or train the 4D NeRF longer"
+            f" within {c.surface_band} m of a ray's termination point, not carved ({n_carved} carved), not hidden"
+            f" ({n_interior} interior) and inside the silhouettes ({n_outside} outside); lower distill.threshold,"
+            " widen distill.surface_band, raise distill.carve_fraction or distill.hidden_fraction, lower"
+            " distill.silhouette_fraction or train the 4D NeRF longer"
         )
     pts, w = x[keep], density[keep]
     with torch.no_grad():  # colour of the canonical frame (view 0): the pose the Gaussians are placed in
@@ -105,7 +110,7 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
     means = cluster_means(pts.numpy().astype(np.float64), labels, wn)
     colours = cluster_means(rgb.numpy().astype(np.float64), labels, wn)
     return {"means": means, "rgb": colours, "scale": knn_scale(means), "voxels": np.asarray(int(keep.sum())),
-            "carved": np.asarray(n_carved), "outside": np.asarray(n_outside)}
+            "carved": np.asarray(n_carved), "interior": np.asarray(n_interior), "outside": np.asarray(n_outside)}
 
 
 def template_gaussians(subject: PreparedSubject, frame: int, c: DistillConfig, seed: int) -> dict[str, np.ndarray]:
@@ -153,6 +158,7 @@ def _nerf_iou(nerf_dir: Path) -> float:
 
 def run(cfg: SmagaConfig) -> None:
     c = cfg.distill
+    c.check()
     torch.manual_seed(cfg.seed)
     nerf_dir = cfg.paths.models("nerf4d", cfg.subject.name)
     model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
@@ -163,7 +169,7 @@ def run(cfg: SmagaConfig) -> None:
     rays = None
     if c.surface_band > 0 or c.carve_margin > 0:
         used = frame_samples(len(views), c.surface_frames)
-        rays = ray_depths(model, warp, views, hull, hull_occ, used, c.surface_samples)
+        rays = ray_depths(model, warp, views, hull, hull_occ, used, c.surface_samples, c.carve_quantile)
     consistent = (partial(silhouette_consistent, warp=warp, views=views, fraction=c.silhouette_fraction,
                           dilate_px=c.silhouette_dilate_px) if c.silhouette_fraction > 0 else None)
     pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays, consistent)
@@ -176,7 +182,8 @@ def run(cfg: SmagaConfig) -> None:
         if template is not None:
             write_gaussians(tmp / "template.ply", template, c.opacity)
         summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]),
-                   "carved_voxels": int(pgi["carved"]), "outside_voxels": int(pgi["outside"]),
+                   "carved_voxels": int(pgi["carved"]), "interior_voxels": int(pgi["interior"]),
+                   "outside_voxels": int(pgi["outside"]),
                    "canonical_frame": frame}
         if template is not None:
             summary |= pgi_metrics(subject, frame, pgi["means"], template["means"], c.eval_radius, cfg.seed)

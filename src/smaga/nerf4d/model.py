@@ -138,6 +138,7 @@ def render_rays(
     generator: torch.Generator | None = None,
     with_colour: bool = True,
     with_surface: bool = False,
+    front_quantile: float = 0.5,
 ) -> dict[str, torch.Tensor]:
     """Volume render rays of V views, R rays each, black background.
 
@@ -147,7 +148,8 @@ def render_rays(
         generator: stratified jitter of the samples when given (training), mid-points otherwise.
         with_surface: also return `surface` [V, R, 3], the canonical position (x_sk + offset) of each ray's
             median-weight sample (where half of the ray's alpha has accumulated: its termination point), and
-            `depth` [V, R], that sample's camera depth.
+            `depth` [V, R], that sample's camera depth, and `front_depth` [V, R], the camera depth of the first
+            sample where `front_quantile` of the ray's alpha has accumulated (the median's at 0.5).
 
     Returns:
         rgb [V, R, 3], alpha [V, R], distortion [V, R] (metres), and over the evaluated (in-hull) samples: opacity [m], occluded [m]
@@ -195,6 +197,8 @@ def render_rays(
         xc_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), xk + off)
         out["surface"] = torch.gather(xc_full, 2, median[..., None, None].expand(V, R, 1, 3))[:, :, 0]
         out["depth"] = torch.gather(s, 2, median[..., None])[..., 0]
+        front = (cum < front_quantile * out["alpha"][..., None]).sum(-1).clamp(max=S - 1)
+        out["front_depth"] = torch.gather(s, 2, front[..., None])[..., 0]
     if with_colour:
         rgb_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), rgb)
         out["rgb"] = (weights[..., None] * rgb_full).sum(-2)
