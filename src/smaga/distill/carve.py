@@ -14,6 +14,8 @@ views that see it face on.
 
 Unlike the surface band (smaga.distill.depth), which keeps a voxel near *any* view's termination point, this
 asks every view, which is what removes matter in front of the surface that one ray's depth put within the band.
+The same rays count the views in which a voxel lies more than `margin` behind the termination depth (hidden):
+matter hidden in nearly every view whose rays reach it is the inside of a fuzzy solid (`interior`).
 See docs/pgi.md ("Distillation", "Free-space carving").
 """
 

@@ -63,7 +63,8 @@ def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: Dist
 
     rays: the training rays' termination points and depth maps; with c.surface_band > 0, thresholded voxels
     farther than the band from all the points are dropped, and with c.carve_margin > 0 those that enough views
-    see through (smaga.distill.carve).
+    see through and, with c.hidden_fraction > 0, those hidden behind the surface in nearly every view
+    (smaga.distill.carve).
     consistent: canonical points [N, 3] -> [N] bool, the silhouette test (smaga.distill.silhouette); voxels
     it rejects are dropped. None: no test.
     """
