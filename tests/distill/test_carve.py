@@ -33,8 +33,9 @@ def _scene(no_hit_pixel: int | None = None, front: float = PLANE):
     if no_hit_pixel is not None:
         depth[0, no_hit_pixel] = float("inf")  # that ray never terminated: all of it is free space
     front_depth = torch.where(torch.isfinite(depth), torch.tensor(front), depth)
-    rays = RayDepths(points=np.zeros((0, 3), np.float32), depth=depth, front=front_depth, near=torch.full((1, n), 0.5),
-                     far=torch.full((1, n), 1.5), views=views, warp=IdentityWarp())  # type: ignore[arg-type]
+    rays = RayDepths(points=np.zeros((0, 3), np.float32), depth=depth, front=front_depth,
+                     near=torch.full((1, n), 0.5), far=torch.full((1, n), 1.5), views=views,
+                     warp=IdentityWarp())  # type: ignore[arg-type]
     grid = Grid(lo=np.array([-0.5, -0.5, 0.5]), voxel=0.05, shape=(20, 20, 20))
     model = NeRF4D(FieldSpec([4, 8], 2, 4, 8, 4), np.array([-1.0, -1, 0]), np.array([1.0, 1, 2]), 2)  # zero offset
     return rays, grid, model, d

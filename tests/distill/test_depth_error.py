@@ -25,8 +25,8 @@ def _rays(depth: torch.Tensor, time: int = 0) -> RayDepths:
     o, d = pixel_dirs(cam)
     views = Views([cam], torch.tensor([time]), torch.zeros(1, SIZE, SIZE, 3), torch.ones(1, SIZE, SIZE), o[None], d[None])
     n = SIZE * SIZE
-    return RayDepths(points=np.zeros((0, 3), np.float32), depth=depth.reshape(1, n), front=depth.reshape(1, n), near=torch.zeros(1, n),
-                     far=torch.full((1, n), 4.0), views=views, warp=None)  # type: ignore[arg-type]
+    return RayDepths(points=np.zeros((0, 3), np.float32), depth=depth.reshape(1, n), front=depth.reshape(1, n),
+                     near=torch.zeros(1, n), far=torch.full((1, n), 4.0), views=views, warp=None)  # type: ignore[arg-type]
 
 
 def test_errors_are_signed_camera_depths_against_the_visible_surface():

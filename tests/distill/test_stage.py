@@ -71,7 +71,8 @@ def test_distill_without_nerf4d_names_the_checkpoint(tmp_path):
 
 @pytest.mark.parametrize("override, key", [("distill.carve_quantile=0.7", "carve_quantile"),
                                            ("distill.carve_quantile=0", "carve_quantile"),
-                                           ("distill.carve_fraction=1.5", "carve_fraction")])
+                                           ("distill.carve_fraction=1.5", "carve_fraction"),
+                                           ("distill.hidden_fraction=1.5", "hidden_fraction")])
 def test_distill_rejects_a_bad_carving_share_before_any_work(tmp_path, override, key):
     make_spinning_ball(tmp_path, size=24, frames_per_seq=3)
     cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", override])
