@@ -193,11 +193,14 @@ def render_rays(
            "view": view_of}
     if with_surface:
         cum = torch.cumsum(weights, -1)
-        median = (cum < 0.5 * out["alpha"][..., None]).sum(-1).clamp(max=S - 1)  # [V, R]
+        def first_reaching(q: float) -> torch.Tensor:  # [V, R]: the first sample with q of the ray's alpha in front
+            return (cum < q * out["alpha"][..., None]).sum(-1).clamp(max=S - 1)
+
+        median = first_reaching(0.5)
         xc_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), xk + off)
         out["surface"] = torch.gather(xc_full, 2, median[..., None, None].expand(V, R, 1, 3))[:, :, 0]
         out["depth"] = torch.gather(s, 2, median[..., None])[..., 0]
-        front = (cum < front_quantile * out["alpha"][..., None]).sum(-1).clamp(max=S - 1)
+        front = median if front_quantile == 0.5 else first_reaching(front_quantile)
         out["front_depth"] = torch.gather(s, 2, front[..., None])[..., 0]
     if with_colour:
         rgb_full = torch.zeros(V, R, S, 3, device=dev).masked_scatter(keep[..., None].expand(V, R, S, 3), rgb)
