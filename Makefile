@@ -5,6 +5,8 @@ VENV ?= .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.smaga-setup
 PYTEST_ARGS ?=
+# pytest-xdist processes for `make test` (1: serial, in one process; auto: one per core)
+TEST_WORKERS ?= 2
 
 .PHONY: help setup constraints browser run ablations presets test test-slow params check-params clean-outputs
 
@@ -34,8 +36,9 @@ ablations: setup ## the paper's ablation tables: one cached DVC stage per row, t
 presets: setup ## every preset of presets.subjects through the pipeline, then reports/presets/ (after make run)
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro pipelines/presets/dvc.yaml
 
-test: setup ## the test suite (slow tests excluded)
-	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/pytest -q -m "not slow" $(PYTEST_ARGS)
+# --dist loadfile keeps each test file on one worker, in order: a module's tests share its fixtures' state
+test: setup ## the test suite (slow tests excluded), in TEST_WORKERS processes
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/pytest -q -m "not slow" $(if $(filter 1,$(TEST_WORKERS)),,-n $(TEST_WORKERS) --dist loadfile) $(PYTEST_ARGS)
 
 test-slow: setup ## only the slow tests
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/pytest -q -m slow $(PYTEST_ARGS)
