@@ -32,6 +32,8 @@ samples: 24
 progressive_until: 0.0
 progressive_window: 0.1
 bg_fraction: 0.2
+heading_balance: 1.0
+heading_bins: 12
 pixel_jitter: false
 lr: 0.02
 lr_final_ratio: 0.05

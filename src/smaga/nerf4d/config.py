@@ -68,6 +68,11 @@ class NeRF4DConfig:
     progressive_until: float = 0.0
     progressive_window: float = 0.1
     bg_fraction: float = 0.2  # share of rays from pixels inside the hull's footprint but outside the mask
+    # views drawn with probability count^-heading_balance, count = the views whose camera heading in the
+    # canonical body frame falls in the same one of heading_bins sectors (0: uniform; 1: every sector equally
+    # often). The few side-on frames are what pins the trunk's depth (docs/pgi.md "Balancing the headings")
+    heading_balance: float = 1.0
+    heading_bins: int = 12
     # each training ray through a uniform random point of its pixel instead of its centre: the frames and masks
     # are pixel averages (anti-aliased), which a sharp surface matches in expectation only over the pixel's area;
     # through the centres the fit needs a fuzzy halo for the partial alpha of every silhouette pixel

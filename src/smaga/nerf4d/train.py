@@ -131,14 +131,35 @@ def time_window(cfg: NeRF4DConfig, frac: float, n_times: int) -> int:
     return max(int(round(share * (n_times - 1))), 1)
 
 
-def sample_rays(fg, bg, cfg: NeRF4DConfig, gen: torch.Generator,
-                allowed: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+def view_headings(warp: SkeletonWarp, views: Views) -> torch.Tensor:
+    """[V] azimuth (radians, about canonical +Z) of each view's optical axis in the canonical body frame: the
+    camera's forward direction carried back by the inverse of the root's canonical -> frame rotation."""
+    fwd = torch.as_tensor(np.stack([c.w2c[2, :3] for c in views.cams]), dtype=torch.float32)  # [V, 3] world
+    R = warp.M[views.times.cpu(), warp.root, :3, :3].cpu()  # [V, 3, 3] canonical -> frame
+    d = torch.einsum("vji,vj->vi", R, fwd)  # R^T fwd
+    return torch.atan2(d[:, 0], d[:, 1])
+
+
+def heading_weights(headings: torch.Tensor, bins: int, balance: float) -> torch.Tensor:
+    """[V] drawing weights count^-balance, count = how many views share the view's sector (`bins` equal
+    sectors of heading): at balance 1 every occupied sector is drawn equally often."""
+    sector = ((headings + math.pi) / (2 * math.pi) * bins).floor().long().clamp(0, bins - 1)
+    count = torch.bincount(sector, minlength=bins).float()
+    return count[sector].pow(-balance)
+
+
+def sample_rays(fg, bg, cfg: NeRF4DConfig, gen: torch.Generator, allowed: torch.Tensor | None = None,
+                weights: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
     """views [Vb] and pixel indices [Vb, R]: (1 - bg_fraction) foreground rays, the rest background.
-    allowed: [V] bool, the views that may be drawn (all when None)."""
+    allowed: [V] bool, the views that may be drawn (all when None). weights: [V] the views' drawing weights
+    (`heading_weights`; without replacement); None draws them uniformly."""
     usable = torch.as_tensor([v for v in range(len(fg)) if len(fg[v]) + len(bg[v]) > 0
                               and (allowed is None or bool(allowed[v]))])
     Vb = min(cfg.views_per_batch, len(usable))
-    views = usable[torch.randperm(len(usable), generator=gen)[:Vb]]
+    if weights is None:
+        views = usable[torch.randperm(len(usable), generator=gen)[:Vb]]
+    else:
+        views = usable[torch.multinomial(weights[usable], Vb, replacement=False, generator=gen)]
     R = max(cfg.rays // Vb, 1)
     pix = []
     for v in views.tolist():
@@ -260,9 +281,14 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
     if cfg.progressive_until > 1 or not 0 <= cfg.progressive_window <= 1:
         raise SmagaError(f"nerf4d.progressive_until={cfg.progressive_until}, progressive_window="
                          f"{cfg.progressive_window}: expected shares of training and of the frames, at most 1")
+    if cfg.heading_balance < 0 or cfg.heading_bins < 1:
+        raise SmagaError(f"nerf4d.heading_balance={cfg.heading_balance}, heading_bins={cfg.heading_bins}:"
+                         " expected an exponent >= 0 and at least 1 sector")
     fg, bg = ray_pools(views, near, far)
     if not any(len(f) for f in fg):
         raise SmagaError("nerf4d: no foreground pixel of any training frame lies inside the visual hull")
+    weights = (heading_weights(view_headings(warp, views), cfg.heading_bins, cfg.heading_balance)
+               if cfg.heading_balance > 0 else None)
     gen = torch.Generator().manual_seed(seed)
     opt = torch.optim.Adam(param_groups(model, cfg.lr), eps=1e-15)
     last: dict[str, float] = {}
@@ -288,7 +314,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
         allowed = None
         if cfg.progressive_until > 0:  # views from the canonical frame's neighbourhood first (docs/pgi.md)
             allowed = views.times.cpu() <= time_window(cfg, frac, warp.n_views)
-        vids, pix = sample_rays(fg, bg, cfg, gen, allowed)
+        vids, pix = sample_rays(fg, bg, cfg, gen, allowed, weights)
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
         if steps is not None:  # [V, 2, 3]
             d = jitter_dirs(d, steps[vids.to(steps.device)], gen)
