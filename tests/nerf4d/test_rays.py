@@ -1,4 +1,5 @@
-"""Training rays of the 4D NeRF: pixel steps and sub-pixel jitter against projection and a pixel-area oracle."""
+"""Training rays of the 4D NeRF: pixel steps and sub-pixel jitter against projection and a pixel-area oracle; the
+views of a batch, drawn uniformly or balanced by heading, against closed forms."""
 
 import numpy as np
 import pytest
@@ -169,11 +170,11 @@ def test_a_bad_heading_balance_is_a_one_line_error():
             train(None, None, None, None, None, None, None, cfg, seed=0)
 
 
-def test_heading_balanced_training_end_to_end(tmp_path):
-    """`smaga nerf4d` and `smaga distill` with balanced headings: the spinning ball's Gaussians sit on its sphere."""
+def test_uniform_view_draws_end_to_end(tmp_path):
+    """`smaga nerf4d` and `smaga distill` with the views drawn uniformly (`heading_balance` 0, the former sampler;
+    the default balanced draws run in every other ball test): the spinning ball's Gaussians sit on its sphere."""
     subject = make_spinning_ball(tmp_path)
-    cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", "nerf4d.heading_balance=1",
-                   "nerf4d.heading_bins=4"])
+    cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", "nerf4d.heading_balance=0"])
     run_stage("nerf4d", cfg)
     run_stage("distill", cfg)
     g = read_ply(tmp_path / "data" / "canonical" / "ball" / "gaussians.ply")
