@@ -91,7 +91,8 @@ def test_presets_pipeline_runs_a_preset_through_every_stage_then_the_tables(tiny
     pgi = pd.read_csv(repo / "reports" / "presets" / "pgi.csv")
     assert list(pgi["subject"]) == ["skirt_long", "tight"]
     ours = json.loads((repo / "data" / "canonical" / "tight" / "pgi_metrics.json").read_text())
-    assert pgi.loc[1, "coverage"] == pytest.approx(ours["coverage_gaussians"])
+    # the tables hold 6 significant digits (float_format %.6g): up to 5e-6 relative from the JSON's value
+    assert pgi.loc[1, "coverage"] == pytest.approx(ours["coverage_gaussians"], rel=1e-5)
     methods = pd.read_csv(repo / "reports" / "presets" / "methods.csv")
     assert set(methods["subject"]) == {"skirt_long", "tight"} and methods["control"].tolist().count(True) > 0
     second = sh_ok([sys.executable, "-m", "dvc", "repro", str(pipeline)], repo, env)
