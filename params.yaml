@@ -161,11 +161,13 @@ distill:
   surface_frames: 32
   surface_samples: 48
   carve_margin: 0.03
-  carve_fraction: 0.5
+  carve_fraction: 0.7
   carve_quantile: 0.1
   hidden_fraction: 0.9
   silhouette_fraction: 0.95
   silhouette_dilate_px: 1
+  silhouette_balance: 1.0
+  silhouette_bins: 12
   n_gaussians: 20000
   template_gaussians: 20000
   opacity: 0.1

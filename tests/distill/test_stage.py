@@ -72,7 +72,9 @@ def test_distill_without_nerf4d_names_the_checkpoint(tmp_path):
 @pytest.mark.parametrize("override, key", [("distill.carve_quantile=0.7", "carve_quantile"),
                                            ("distill.carve_quantile=0", "carve_quantile"),
                                            ("distill.carve_fraction=1.5", "carve_fraction"),
-                                           ("distill.hidden_fraction=1.5", "hidden_fraction")])
+                                           ("distill.hidden_fraction=1.5", "hidden_fraction"),
+                                           ("distill.silhouette_balance=-1", "silhouette_balance"),
+                                           ("distill.silhouette_bins=0", "silhouette_bins")])
 def test_distill_rejects_a_bad_carving_share_before_any_work(tmp_path, override, key):
     make_spinning_ball(tmp_path, size=24, frames_per_seq=3)
     cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", override])
@@ -106,6 +108,41 @@ def test_silhouette_test_keeps_the_ball_and_drops_points_beside_it(pgi_run):
     loose = silhouette_consistent(torch.as_tensor(x, dtype=torch.float32), warp, views, fraction=1.0,
                                   dilate_px=4).numpy().reshape(len(radii), len(dirs))
     assert loose[2].all() and not loose[3].any()
+
+
+def test_silhouette_votes_are_the_views_heading_weights(pgi_run):
+    import torch
+
+    from smaga.distill.depth import warp_of
+    from smaga.distill.silhouette import silhouette_consistent
+    from smaga.nerf4d.hull import project
+    from smaga.nerf4d.model import load_checkpoint
+    from smaga.nerf4d.train import heading_weights, load_views, view_headings
+
+    root, subject, _ = pgi_run
+    _, _, _, meta = load_checkpoint(root / "models" / "nerf4d" / "ball" / "checkpoint.pt")
+    warp = warp_of(PreparedSubject(subject), meta)
+    views = load_views(PreparedSubject(subject), warp, list(meta["cameras"]))
+    rng = np.random.default_rng(0)
+    x = torch.as_tensor(ball_centre(subject) + rng.uniform(-1.4, 1.4, (400, 3)) * RADIUS, dtype=torch.float32)
+    # oracle: each view's verdict from its own projection, weighted by the sampler's weights of its sector
+    w = warp.canonical_weights(x)
+    inside = np.ones((len(views), len(x)), bool)
+    for v, cam in enumerate(views.cams):
+        uv, z = project(warp.forward(x, int(views.times[v]), w), cam)
+        px = np.floor(uv.numpy()).astype(int)
+        H, W = views.mask.shape[1:]
+        seen = (z.numpy() > 1e-6) & (px[:, 0] >= 0) & (px[:, 0] < W) & (px[:, 1] >= 0) & (px[:, 1] < H)
+        inside[v, seen] = views.mask.numpy()[v, px[seen, 1], px[seen, 0]] >= 0.5
+    votes = heading_weights(view_headings(warp, views), 12, 1.0).numpy()
+    assert len(set(votes.tolist())) > 1  # the ball's 16 views share 12 sectors unevenly: the weights differ
+    share = (votes[:, None] * inside).sum(0) / votes.sum()
+    for f in (0.8, 0.95):
+        got = silhouette_consistent(x, warp, views, fraction=f, dilate_px=0, balance=1.0, bins=12).numpy()
+        assert (got == (share >= f - 1e-9)).all()
+        uniform = silhouette_consistent(x, warp, views, fraction=f, dilate_px=0, balance=0.0).numpy()
+        assert (uniform == (inside.mean(0) >= f - 1e-9)).all()
+    assert (share >= 0.95).sum() != (inside.mean(0) >= 0.95).sum()  # the weights changed some verdicts
 
 
 def test_distill_drops_voxels_outside_the_silhouettes(pgi_run, tmp_path):

@@ -67,3 +67,45 @@ def test_mask_threshold_keeps_partly_covered_pixels():
     masks[0, int(uv[0, 1]), int(uv[0, 0])] = 0.3
     assert not carve(lambda v: x, [cam], masks, 1.0, 0)[0]
     assert carve(lambda v: x, [cam], masks, 1.0, 0, mask_threshold=0.1)[0]
+
+
+def _inside_per_view(x, cams, masks):
+    """[V, P] bool, one point and view at a time: the point is in the view's mask or outside its image."""
+    out = np.ones((len(cams), len(x)), bool)
+    for v, cam in enumerate(cams):
+        for i in range(len(x)):
+            uv, z = project(x[i : i + 1], cam)
+            u, w = int(np.floor(float(uv[0, 0]))), int(np.floor(float(uv[0, 1])))
+            if float(z[0]) > 1e-6 and 0 <= u < masks.shape[2] and 0 <= w < masks.shape[1]:
+                out[v, i] = masks[v, w, u] >= 0.5
+    return out
+
+
+def test_weighted_votes_match_a_per_point_share_of_the_weights():
+    cams = _ring()
+    masks = np.stack([render_ball(CENTRE, R, c)[1] for c in cams])
+    rng = np.random.default_rng(3)
+    x = torch.as_tensor(CENTRE + rng.uniform(-0.45, 0.45, (300, 3)), dtype=torch.float32)
+    weights = torch.as_tensor(rng.uniform(0.1, 2.0, len(cams)))
+    inside = _inside_per_view(x, cams, masks)
+    share = (weights.numpy()[:, None] * inside).sum(0) / float(weights.sum())
+    for f in (0.5, 0.8, 0.95, 1.0):
+        got = carve(lambda v: x, cams, masks, f, 0, weights=weights).numpy()
+        assert (got == (share >= f - 1e-9)).all(), f
+        # unit weights are the unweighted test
+        assert (carve(lambda v: x, cams, masks, f, 0, weights=torch.ones(len(cams))) ==
+                carve(lambda v: x, cams, masks, f, 0)).all()
+    assert 0 < (share >= 0.95).sum() < (share >= 0.5).sum() < len(x)  # the shares tested are not all alike
+
+
+def test_a_heavy_view_rules_out_what_many_light_ones_let_through():
+    # 20 views from one side, one from the other: the one alone sees the point outside its mask
+    cams = _ring()
+    masks = np.ones((len(cams), 48, 48))
+    masks[0] = 0
+    x = torch.as_tensor(CENTRE[None], dtype=torch.float32)
+    assert carve(lambda v: x, cams, masks, 0.95, 0)  # 23 of 24 votes
+    weights = torch.full((len(cams),), 1.0 / (len(cams) - 1))
+    weights[0] = 1.0  # half of the votes, as heading_weights gives a sector of its own
+    assert not carve(lambda v: x, cams, masks, 0.95, 0, weights=weights)
+    assert carve(lambda v: x, cams, masks, 0.5, 0, weights=weights)

@@ -24,9 +24,10 @@ class DistillConfig:
     # than carve_margin (metres) in front of their termination depth, in at least carve_fraction of the views
     # that observe them (pass through or stop within the margin); carve_margin <= 0 disables. On skirt_long
     # 3 cm / 0.2 raised precision 0.490 -> 0.550 at coverage 0.881 -> 0.886 (docs/pgi.md, "Free-space carving");
-    # 0.5 since the residual is held small (session 5): with a right warp, 0.2 cut the skirt's hem
+    # 0.5 since the residual is held small (session 5): with a right warp, 0.2 cut the skirt's hem; 0.7 since the
+    # balanced silhouette test (session 16) removes what carving removed, and more
     carve_margin: float = 0.03
-    carve_fraction: float = 0.5
+    carve_fraction: float = 0.7
     # where a ray's free space ends: the depth at which this share of its alpha has accumulated (0.5: the
     # termination depth, the default before session 14). A fuzzy surface's median lies behind its front, so
     # carving up to it cut the true surface in the views that see it face on; 0.1 raised coverage by 0.04-0.14
@@ -41,6 +42,11 @@ class DistillConfig:
     # raised precision by 0.06-0.08 on every preset for at most 0.007 of coverage (docs/pgi.md, session 9)
     silhouette_fraction: float = 0.95
     silhouette_dilate_px: int = 1
+    # the views' votes in that test: count^-silhouette_balance, count = the views in the same one of
+    # silhouette_bins heading sectors (the 4D NeRF sampler's weights; 0: one vote each). At 1, precision rose by
+    # 0.035-0.067 on every preset (docs/pgi.md, "Balancing the silhouette test", session 16)
+    silhouette_balance: float = 1.0
+    silhouette_bins: int = 12
     n_gaussians: int = 20000  # at most this many canonical Gaussians (voxel-grid clustering)
     template_gaussians: int = 20000  # Gaussians sampled on the body surface for template.ply
     opacity: float = 0.1  # initial opacity of every Gaussian (3DGS's usual start)
@@ -53,6 +59,11 @@ class DistillConfig:
                              "in (0, 1]")
         if not 0.0 <= self.hidden_fraction <= 1.0:
             raise SmagaError(f"distill.hidden_fraction: {self.hidden_fraction} is not a share of the views in [0, 1]")
+        if not self.silhouette_balance >= 0:
+            raise SmagaError(f"distill.silhouette_balance: {self.silhouette_balance} is not an exponent >= 0 "
+                             "(0: one vote per view)")
+        if self.silhouette_bins < 1:
+            raise SmagaError(f"distill.silhouette_bins: {self.silhouette_bins} is not a count of heading sectors >= 1")
         if not 0.0 < self.carve_quantile <= 0.5:
             raise SmagaError(f"distill.carve_quantile: {self.carve_quantile} is not a share of a ray's alpha in "
                              "(0, 0.5] (free space ends at or before the termination depth)")

@@ -4,6 +4,10 @@ The NeRF trains inside a loose visual hull (a fraction of the frames, dilated ma
 not cut away; its density fills part of the slack with a fuzzy outer layer. A point that the training
 silhouettes rule out in many views is that layer, not the subject: distill drops voxels held by fewer than a
 share of the views, tested against masks dilated by a pixel (docs/pgi.md, "Silhouette consistency").
+
+The views vote with the 4D NeRF sampler's heading weights (`smaga.nerf4d.train.heading_weights`): a monocular
+video sees its subject mostly from the front, and only the few side-on views rule out a layer in front of the
+trunk; counted one vote each, they are outvoted (docs/pgi.md, "Balancing the silhouette test").
 """
 
 from __future__ import annotations
@@ -11,15 +15,18 @@ from __future__ import annotations
 import torch
 
 from smaga.nerf4d.hull import carve
-from smaga.nerf4d.train import Views
+from smaga.nerf4d.train import Views, heading_weights, view_headings
 from smaga.nerf4d.warp import SkeletonWarp
 
 
 def silhouette_consistent(x: torch.Tensor, warp: SkeletonWarp, views: Views, fraction: float,
-                          dilate_px: int) -> torch.Tensor:
+                          dilate_px: int, balance: float = 0.0, bins: int = 12) -> torch.Tensor:
     """[N] bool: canonical points [N, 3] that project inside the dilated mask in at least `fraction` of the
-    training views, carried into each by the skeleton warp the NeRF was trained with (`smaga.distill.depth.warp_of`;
-    the hull's test, `smaga.nerf4d.hull.carve`: a view whose image a point leaves cannot rule it out)."""
+    training views' votes, carried into each by the skeleton warp the NeRF was trained with
+    (`smaga.distill.depth.warp_of`; the hull's test, `smaga.nerf4d.hull.carve`: a view whose image a point leaves
+    cannot rule it out). A view's vote is count^-balance, count = the views in its one of `bins` heading sectors
+    (0: one vote each; 1: every occupied sector holds the same vote)."""
+    votes = heading_weights(view_headings(warp, views), bins, balance)
     w = warp.canonical_weights(x)
     return carve(lambda v: warp.forward(x, int(views.times[v]), w), views.cams, views.mask.numpy(), fraction,
-                 dilate_px)
+                 dilate_px, weights=votes)

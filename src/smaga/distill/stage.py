@@ -172,7 +172,8 @@ def run(cfg: SmagaConfig) -> None:
         used = frame_samples(len(views), c.surface_frames)
         rays = ray_depths(model, warp, views, hull, hull_occ, used, c.surface_samples, c.carve_quantile)
     consistent = (partial(silhouette_consistent, warp=warp, views=views, fraction=c.silhouette_fraction,
-                          dilate_px=c.silhouette_dilate_px) if c.silhouette_fraction > 0 else None)
+                          dilate_px=c.silhouette_dilate_px, balance=c.silhouette_balance, bins=c.silhouette_bins)
+                  if c.silhouette_fraction > 0 else None)
     pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays, consistent)
     has_gt = subject.has_gt()
     template = template_gaussians(subject, frame, c, cfg.seed) if has_gt else None

@@ -79,6 +79,7 @@ def carve(
     min_fraction: float,
     dilate_px: int,
     mask_threshold: float = 0.5,
+    weights: torch.Tensor | None = None,
 ) -> torch.Tensor:
     """Carve a visual hull.
 
@@ -90,12 +91,15 @@ def carve(
             behind its camera count as inside: that view cannot rule them out).
         dilate_px: mask dilation before the test.
         mask_threshold: foreground test of the soft masks (`dilate_masks`).
+        weights: [V] each view's vote (all 1 when None): min_fraction is then a share of their sum.
 
     Returns:
         [P] bool occupancy.
     """
     V = len(cams)
     assert masks.ndim == 3 and masks.shape[0] == V, f"masks {masks.shape} != [{V}, H, W]"
+    w = torch.ones(V, dtype=torch.float64) if weights is None else torch.as_tensor(weights, dtype=torch.float64)
+    assert w.shape == (V,), f"weights {tuple(w.shape)} != [{V}]"
     fg = torch.as_tensor(dilate_masks(masks, dilate_px, mask_threshold))
     votes = None
     for v, cam in enumerate(cams):
@@ -105,9 +109,10 @@ def carve(
         seen = (z > 1e-6) & (px[:, 0] >= 0) & (px[:, 0] < W) & (px[:, 1] >= 0) & (px[:, 1] < H)
         hit = ~seen
         hit[seen] = fg[v, px[seen, 1], px[seen, 0]]
-        votes = hit.int() if votes is None else votes + hit.int()
+        votes = hit * w[v] if votes is None else votes + hit * w[v]
     assert votes is not None, "carve needs at least one view"
-    return votes >= int(np.ceil(min_fraction * V - 1e-9))
+    # at unit weights: integer votes >= min_fraction * V, the hull's test since session 1
+    return votes >= min_fraction * float(w.sum()) - 1e-9
 
 
 def depth_ranges(
