@@ -43,8 +43,8 @@ class DistillConfig:
     silhouette_fraction: float = 0.95
     silhouette_dilate_px: int = 1
     # the views' votes in that test: count^-silhouette_balance, count = the views in the same one of
-    # silhouette_bins heading sectors (the 4D NeRF sampler's weights; 0: one vote each). At 1, precision rose by
-    # 0.035-0.067 on every preset (docs/pgi.md, "Balancing the silhouette test", session 16)
+    # silhouette_bins heading sectors (the 4D NeRF sampler's weights; 0: one vote each). At 1, with carve_fraction
+    # 0.7, precision rose by 0.040-0.061 on every preset (docs/pgi.md, "Balancing the silhouette test", session 16)
     silhouette_balance: float = 1.0
     silhouette_bins: int = 12
     n_gaussians: int = 20000  # at most this many canonical Gaussians (voxel-grid clustering)
