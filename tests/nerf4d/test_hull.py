@@ -99,7 +99,7 @@ def test_weighted_votes_match_a_per_point_share_of_the_weights():
 
 
 def test_a_heavy_view_rules_out_what_many_light_ones_let_through():
-    # 20 views from one side, one from the other: the one alone sees the point outside its mask
+    # 23 views hold the point, one does not: as a lone side-on view among many frontal ones
     cams = _ring()
     masks = np.ones((len(cams), 48, 48))
     masks[0] = 0
