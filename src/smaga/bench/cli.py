@@ -1,6 +1,7 @@
 """`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--threads T]` and
 `smaga bench headroom [--modes A,B] [--epochs E] [--threads T] [--json] [overrides ...]` and
-`smaga bench warp [--stride S] [--iterations I] [--threads T] [--json] [overrides ...]`."""
+`smaga bench warp [--stride S] [--iterations I] [--threads T] [--json] [overrides ...]` and
+`smaga bench pgi [--rows learned,truth] [--iterations I] [--threads T] [--json] [overrides ...]`."""
 
 from __future__ import annotations
 
@@ -35,7 +36,39 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     w.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     w.add_argument("overrides", nargs="*", help="config overrides, e.g. paths.root=DIR subject=skirt_long")
+    g = sub.add_parser("pgi", help="PGI's figures with the 4D NeRF's residual fitted to the ground truth's motion and "
+                       "frozen, beside the learned one (synthetic subjects; trains one 4D NeRF per row)")
+    g.add_argument("--rows", default="learned,truth", help="learned (the pipeline's path) and/or truth, comma-separated")
+    g.add_argument("--iterations", type=int, default=600, help="Adam steps of the residual fitted to the truth")
+    g.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    g.add_argument("overrides", nargs="*", help="config overrides, e.g. paths.root=DIR subject=skirt_long")
     return p
+
+
+def pgi(args: argparse.Namespace) -> None:
+    from smaga.bench.pgi import run
+    from smaga.config import compose
+    from smaga.runtime import configure_torch
+
+    if args.threads <= 0:
+        raise SmagaError("bench pgi: --threads must be positive")
+    cfg = compose(args.overrides)
+    configure_torch(args.threads, cfg.device)
+    res = run(cfg, [r for r in args.rows.split(",") if r], args.iterations)
+    if args.json:
+        json.dump(res, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return
+    print(f"{cfg.subject.name}: PGI at the canonical frame, the 4D NeRF's residual learned or fitted to the ground "
+          "truth and frozen")
+    for name, r in res.items():
+        fit = (f"  truth fit {r['truth_fit_median_cm']:.1f} / {r['truth_fit_p90_cm']:.1f} cm"
+               if "truth_fit_median_cm" in r else "")
+        print(f"{name:>8}: coverage {r['coverage_gaussians']:.3f}  precision {r['precision_gaussians']:.3f}"
+              f"  IoU {r['silhouette_iou']:.3f}  rays within 3 cm {r.get('depth_within', float('nan')):.3f}"
+              f" (garment {r.get('depth_within_garment', float('nan')):.3f})  residual moved"
+              f" {r['residual_moved_cm']:.2f} cm  {r['train_seconds']:.0f} s{fit}")
 
 
 def warp(args: argparse.Namespace) -> None:
@@ -96,6 +129,8 @@ def main(argv: list[str]) -> None:
         return headroom(args)
     if args.what == "warp":
         return warp(args)
+    if args.what == "pgi":
+        return pgi(args)
     if min(args.n) <= 0 or min(args.sizes) <= 0 or args.repeats <= 0 or args.torch_repeats <= 0 or args.threads <= 0:
         raise SmagaError("bench render: --n, --sizes, --repeats, --torch-repeats and --threads must be positive")
     from smaga.bench.render import run_cell

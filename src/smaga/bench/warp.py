@@ -44,13 +44,14 @@ class Carried:
 def carry(model: NeRF4D, warp: SkeletonWarp, views: Views, verts: np.ndarray, frames: list[int],
           vs: list[int]) -> Carried:
     """Vertices verts [T, n, 3] (indexed by global frame; warp frames `frames`) of views vs -> `Carried`."""
-    canon = torch.as_tensor(np.asarray(verts[frames[0]]), dtype=torch.float32)
+    device = warp.joints.device
+    canon = torch.as_tensor(np.asarray(verts[frames[0]]), dtype=torch.float32, device=device)
     parts = []
     for v in vs:
         t = int(views.times[v])
-        x = torch.as_tensor(np.asarray(verts[frames[t]]), dtype=torch.float32)
-        x_sk, eye_sk = (a[0] for a in warp.canonicalise(x[None], torch.tensor([t]), views.origins[v][None]))
-        ts = torch.full((len(x),), t, dtype=torch.long)
+        x = torch.as_tensor(np.asarray(verts[frames[t]]), dtype=torch.float32, device=device)
+        x_sk, eye_sk = (a[0] for a in warp.canonicalise(x[None], torch.tensor([t]), views.origins[v][None].to(device)))
+        ts = torch.full((len(x),), t, dtype=torch.long, device=device)
         # a free residual ignores the eye, an across-view one needs it: always passed
         parts.append((x_sk, model.offset(x_sk, ts, eye_sk), eye_sk, ts, canon - x_sk))
     return Carried(*(torch.cat([p[i] for p in parts]) for i in range(5)))
@@ -74,7 +75,14 @@ def fit_residual(model: NeRF4D, x_sk: torch.Tensor, eye_sk: torch.Tensor, times:
     return fitted.eval()
 
 
-def _summary(err: torch.Tensor) -> dict[str, float]:
+def vertex_subset(verts: np.ndarray) -> np.ndarray:
+    """[T, n, 3] ground-truth vertices -> at most MAX_VERTICES of them, evenly strided, at every frame."""
+    pick = np.unique(np.linspace(0, verts.shape[1] - 1, min(MAX_VERTICES, verts.shape[1])).round().astype(int))
+    return verts[:, pick]
+
+
+def error_summary(err: torch.Tensor) -> dict[str, float]:
+    """Median and p90 (cm) of distances [m] in metres."""
     return {"median_cm": 100 * float(err.median()), "p90_cm": 100 * float(err.quantile(0.9))}
 
 
@@ -96,9 +104,7 @@ def run(cfg: SmagaConfig, stride: int, iterations: int, lr: float = 0.02) -> dic
         raise SmagaError(f"bench warp: --stride {stride} leaves no training view to fit the residual on")
     out: dict[str, dict[str, dict[str, float]]] = {}
     for part in PARTS:
-        verts = subject.gt(f"{part}_vertices")
-        pick = np.unique(np.linspace(0, verts.shape[1] - 1, min(MAX_VERTICES, verts.shape[1])).round().astype(int))
-        verts = verts[:, pick]
+        verts = vertex_subset(subject.gt(f"{part}_vertices"))
         held = carry(model, warp, views, verts, frames, scored)
         fit = carry(model, warp, views, verts, frames, fitted_on)
         fitted = fit_residual(model, fit.x_sk, fit.eye_sk, fit.times, fit.target, cfg.nerf4d.w_deform_tv,
@@ -106,8 +112,8 @@ def run(cfg: SmagaConfig, stride: int, iterations: int, lr: float = 0.02) -> dic
         with torch.no_grad():
             off_fit = fitted.offset(held.x_sk, held.times, held.eye_sk)
         out[part] = {
-            "skeleton": _summary(held.target.norm(dim=-1)),
-            "residual": _summary((held.target - held.offset).norm(dim=-1)),
-            "fitted": _summary((held.target - off_fit).norm(dim=-1)),
+            "skeleton": error_summary(held.target.norm(dim=-1)),
+            "residual": error_summary((held.target - held.offset).norm(dim=-1)),
+            "fitted": error_summary((held.target - off_fit).norm(dim=-1)),
         }
     return out

@@ -157,13 +157,11 @@ def _nerf_iou(nerf_dir: Path) -> float:
     return float(json.loads(path.read_text()).get("silhouette_iou_mean", float("nan")))
 
 
-def run(cfg: SmagaConfig) -> None:
+def distil(cfg: SmagaConfig, model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, meta: dict,
+           subject: PreparedSubject, iou: float) -> tuple[dict, dict | None, dict]:
+    """A trained 4D NeRF (and its checkpoint's provenance `meta`) -> the PGI Gaussians, the template Gaussians
+    (None without gt/) and the summary that pgi_metrics.json holds (`iou`: the NeRF's silhouette IoU)."""
     c = cfg.distill
-    c.check()
-    torch.manual_seed(cfg.seed)
-    nerf_dir = cfg.paths.models("nerf4d", cfg.subject.name)
-    model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
-    subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     frame = int(meta["frames"][0])  # the canonical frame: the first training frame
     warp = warp_of(subject, meta)
     views = load_views(subject, warp, list(meta["cameras"]))  # loaded once for the rays and the silhouettes
@@ -175,25 +173,34 @@ def run(cfg: SmagaConfig) -> None:
                           dilate_px=c.silhouette_dilate_px, balance=c.silhouette_balance, bins=c.silhouette_bins)
                   if c.silhouette_fraction > 0 else None)
     pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays, consistent)
-    has_gt = subject.has_gt()
-    template = template_gaussians(subject, frame, c, cfg.seed) if has_gt else None
+    template = template_gaussians(subject, frame, c, cfg.seed) if subject.has_gt() else None
+    summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]),
+               "carved_voxels": int(pgi["carved"]), "interior_voxels": int(pgi["interior"]),
+               "outside_voxels": int(pgi["outside"]),
+               "canonical_frame": frame}
+    if template is not None:
+        summary |= pgi_metrics(subject, frame, pgi["means"], template["means"], c.eval_radius, cfg.seed)
+        summary |= {"silhouette_iou": iou, "radius": c.eval_radius, "n_template": len(template["means"])}
+        if rays is not None:  # where the NeRF's own surfaces lie along its training rays
+            errors, garment = signed_depth_errors(rays, list(meta["frames"]), ClothedScene.of(subject))
+            summary |= depth_metrics(errors, garment, c.eval_radius)
+    return pgi, template, summary
+
+
+def run(cfg: SmagaConfig) -> None:
+    c = cfg.distill
+    c.check()
+    torch.manual_seed(cfg.seed)
+    nerf_dir = cfg.paths.models("nerf4d", cfg.subject.name)
+    model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
+    subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
+    pgi, template, summary = distil(cfg, model, hull, hull_occ, meta, subject, _nerf_iou(nerf_dir))
     out = cfg.paths.canonical(subject.name)
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_dir(out) as tmp:
         write_gaussians(tmp / "gaussians.ply", pgi, c.opacity)
         if template is not None:
             write_gaussians(tmp / "template.ply", template, c.opacity)
-        summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]),
-                   "carved_voxels": int(pgi["carved"]), "interior_voxels": int(pgi["interior"]),
-                   "outside_voxels": int(pgi["outside"]),
-                   "canonical_frame": frame}
-        if template is not None:
-            summary |= pgi_metrics(subject, frame, pgi["means"], template["means"], c.eval_radius, cfg.seed)
-            summary |= {"silhouette_iou": _nerf_iou(nerf_dir), "radius": c.eval_radius,
-                        "n_template": len(template["means"])}
-            if rays is not None:  # where the NeRF's own surfaces lie along its training rays
-                errors, garment = signed_depth_errors(rays, list(meta["frames"]), ClothedScene.of(subject))
-                summary |= depth_metrics(errors, garment, c.eval_radius)
             (tmp / "pgi_metrics.json").write_text(json.dumps(summary, indent=1, allow_nan=True))
     parts = [f"{k} {v:.3f}" for k, v in summary.items() if isinstance(v, float) and math.isfinite(v)]
     print(f"distill: {subject.name}: {summary['n_gaussians']} Gaussians; " + ", ".join(parts))

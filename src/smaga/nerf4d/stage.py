@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
@@ -18,9 +18,10 @@ from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.field import GEOMETRIES
+from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.model import CHECKPOINT, RESIDUALS, FieldSpec, NeRF4D, save_checkpoint
 from smaga.nerf4d.motion import motion_features
-from smaga.nerf4d.train import build_hull, load_views, silhouette_iou, train, view_ranges
+from smaga.nerf4d.train import Views, build_hull, load_views, silhouette_iou, train, view_ranges
 from smaga.nerf4d.warp import SkeletonWarp
 
 METRICS = "metrics.json"
@@ -41,11 +42,25 @@ def field_spec(cfg: SmagaConfig) -> FieldSpec:
                      [float(tau) for tau in c.motion_taus] if c.residual == "motion" else [])
 
 
-def run(cfg: SmagaConfig) -> None:
-    from dvclive import Live
+@dataclass
+class Setup:
+    """What training starts from: the skeleton warp, the training views, the carved hull and its per-pixel depth
+    ranges, and an untrained model, all on cfg.device."""
 
+    warp: SkeletonWarp
+    views: Views
+    grid: Grid
+    occ: torch.Tensor
+    near: torch.Tensor
+    far: torch.Tensor
+    model: NeRF4D
+    cameras: list[str]
+    hull_seconds: float
+
+
+def setup(cfg: SmagaConfig, subject: PreparedSubject) -> Setup:
+    """Seed, warp, views, hull and an untrained model for `subject`'s `train` split (shared with `smaga bench pgi`)."""
     c = cfg.nerf4d
-    subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     split = subject.splits().get("train")
     if split is None or not split.frames:
         raise SmagaError(f"{subject.root / 'splits.json'}: no `train` split with frames")
@@ -65,22 +80,36 @@ def run(cfg: SmagaConfig) -> None:
     model = NeRF4D(field_spec(cfg), box_lo, box_hi, warp.n_views)
     if model.spec.residual == "motion":
         model.set_motion(motion_features(warp, [len(q.frames) for q in split.sequences], model.spec.motion_taus))
-    model = model.to(device)
-    warp, views = warp.to(device), views.to(device)
-    occ, near, far = occ.to(device), near.to(device), far.to(device)
+    return Setup(warp.to(device), views.to(device), grid, occ.to(device), near.to(device), far.to(device),
+                 model.to(device), split.cameras, t_hull)
+
+
+def provenance(cfg: SmagaConfig, subject: PreparedSubject, s: Setup) -> dict:
+    """The checkpoint's `meta`: what distill needs to rebuild the warp and the views, and the config it came from."""
+    c = cfg.nerf4d
+    return {"subject": subject.name, "frames": s.warp.frames, "cameras": s.cameras,
+            "skin_k": c.skin_k, "skin_sigma": c.skin_sigma,
+            "skin_skirt": [c.skin_skirt_inner, c.skin_skirt_outer], "seed": cfg.seed, "config": asdict(c)}
+
+
+def run(cfg: SmagaConfig) -> None:
+    from dvclive import Live
+
+    c = cfg.nerf4d
+    subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
+    start = time.perf_counter()
+    s = setup(cfg, subject)
+    model, warp, views, grid, t_hull = s.model, s.warp, s.views, s.grid, s.hull_seconds
     out_dir = cfg.paths.models("nerf4d", subject.name)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     with atomic_dir(out_dir) as tmp:
         with Live(dir=str(tmp / "live"), dvcyaml=False, save_dvc_exp=False) as live:
-            fit = train(model, warp, views, grid, occ, near, far, c, cfg.seed, live=live)
+            fit = train(model, warp, views, grid, s.occ, s.near, s.far, c, cfg.seed, live=live)
             last, occ, near, far = fit.last, fit.occ, fit.near, fit.far
             t_train = time.perf_counter() - start - t_hull
             ious = silhouette_iou(model, warp, views, grid, occ, near, far, c.samples, c.iou_stride)
             live.log_metric("eval/silhouette_iou", float(np.mean(ious)), plot=False)
-        meta = {"subject": subject.name, "frames": warp.frames, "cameras": split.cameras,
-                "skin_k": c.skin_k, "skin_sigma": c.skin_sigma,
-                "skin_skirt": [c.skin_skirt_inner, c.skin_skirt_outer], "seed": cfg.seed, "config": asdict(c)}
-        save_checkpoint(tmp / CHECKPOINT, model, grid, occ, meta)
+        save_checkpoint(tmp / CHECKPOINT, model, grid, occ, provenance(cfg, subject, s))
         metrics = {
             "silhouette_iou_mean": float(np.mean(ious)),
             "silhouette_iou_min": float(np.min(ious)),

@@ -1,0 +1,87 @@
+"""PGI with the ground truth's deformation (`smaga bench pgi`, synthetic subjects).
+
+The pipeline's 4D NeRF learns its residual deformation from the images, and on the skirts it does not learn the
+swing (docs/pgi.md, "What the residual learns"). This bench asks what the PGI bar's figures would be if it did.
+The `truth` row trains the 4D NeRF exactly as `smaga nerf4d` does (same config, seed, hull and schedule), except
+that before training its residual is fitted to the ground-truth motion of every training view but the canonical
+one (garment and body vertices, as `smaga bench warp`'s third row) and then frozen. The canonical field learns
+through that deformation, and `smaga distill`'s code turns it into Gaussians. The `learned` row is the
+pipeline's own path, run in the same process as the baseline. Nothing is written: both models live in memory.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import torch
+
+from smaga.bench.warp import PARTS, Carried, carry, error_summary, fit_residual, vertex_subset
+from smaga.config import SmagaConfig
+from smaga.distill.stage import distil
+from smaga.errors import SmagaError
+from smaga.io.subject import PreparedSubject
+from smaga.nerf4d.model import NeRF4D
+from smaga.nerf4d.stage import Setup, provenance, setup
+from smaga.nerf4d.train import Views, silhouette_iou, train
+from smaga.nerf4d.warp import SkeletonWarp
+
+ROWS = ("learned", "truth")
+# pgi_metrics.json's figures a row reports (the PGI bar's, and where the NeRF's rays end)
+FIGURES = ("coverage_gaussians", "precision_gaussians", "silhouette_iou", "depth_within", "depth_within_garment",
+           "depth_median_error", "n_gaussians")
+
+
+def fit_truth(model: NeRF4D, warp: SkeletonWarp, views: Views, parts: list[np.ndarray], w_tv: float,
+              w_time: float, iterations: int, lr: float) -> dict[str, float]:
+    """Set `model`'s residual to one fitted to the ground-truth motion of every training view but the canonical
+    one, and freeze it (no gradient, so training leaves it as it is). parts: ground-truth vertices [T, n, 3] per
+    part, indexed by global frame. Returns the fit's error {median_cm, p90_cm} at those vertices."""
+    frames = [int(f) for f in warp.frames]
+    carried = [carry(model, warp, views, verts, frames, list(range(1, len(views)))) for verts in parts]
+    c = Carried(*(torch.cat([getattr(part, f) for part in carried]) for f in Carried.__dataclass_fields__))
+    fitted = fit_residual(model, c.x_sk, c.eye_sk, c.times, c.target, w_tv, w_time, iterations, lr)
+    model.deform.load_state_dict(fitted.deform.state_dict())
+    model.deform.requires_grad_(False)
+    with torch.no_grad():
+        return error_summary((c.target - model.offset(c.x_sk, c.times, c.eye_sk)).norm(dim=-1))
+
+
+def _row(cfg: SmagaConfig, subject: PreparedSubject, s: Setup, fit_error: dict[str, float] | None) -> dict[str, float]:
+    """Train `s.model` as `smaga nerf4d` does, distil it as `smaga distill` does; the row's figures."""
+    c = cfg.nerf4d
+    before = {k: v.detach().clone() for k, v in s.model.deform.state_dict().items()}
+    start = time.perf_counter()
+    fit = train(s.model, s.warp, s.views, s.grid, s.occ, s.near, s.far, c, cfg.seed)
+    seconds = time.perf_counter() - start
+    ious = silhouette_iou(s.model, s.warp, s.views, s.grid, fit.occ, fit.near, fit.far, c.samples, c.iou_stride)
+    moved = max(float((v - before[k]).abs().max()) for k, v in s.model.deform.state_dict().items())
+    _, _, summary = distil(cfg, s.model.cpu(), s.grid, fit.occ.cpu(), provenance(cfg, subject, s), subject,
+                           sum(ious) / len(ious))
+    row = {k: float(summary[k]) for k in FIGURES if k in summary}
+    row |= {"train_seconds": seconds, "residual_moved_cm": 100 * moved}
+    if fit_error is not None:
+        row |= {f"truth_fit_{k}": v for k, v in fit_error.items()}
+    return row
+
+
+def run(cfg: SmagaConfig, rows: list[str], iterations: int, lr: float = 0.02) -> dict[str, dict[str, float]]:
+    """{row: figures} for `cfg.subject`, rows among ROWS."""
+    if not rows or any(r not in ROWS for r in rows):
+        raise SmagaError(f"bench pgi: --rows {','.join(rows)}: expected some of {','.join(ROWS)}")
+    if iterations <= 0:
+        raise SmagaError("bench pgi: --iterations must be positive")
+    subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
+    if not subject.has_gt():
+        raise SmagaError(f"{subject.root / 'gt'}: bench pgi needs a synthetic subject's ground truth")
+    cfg.distill.check()
+    out = {}
+    for name in rows:
+        s = setup(cfg, subject)  # seeds as the stage does: both rows start from the same untrained model
+        fit_error = None
+        if name == "truth":
+            parts = [vertex_subset(subject.gt(f"{p}_vertices")) for p in PARTS]
+            fit_error = fit_truth(s.model, s.warp, s.views, parts, cfg.nerf4d.w_deform_tv,
+                                  cfg.nerf4d.w_deform_time, iterations, lr)
+        out[name] = _row(cfg, subject, s, fit_error)
+    return out
