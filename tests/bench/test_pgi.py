@@ -69,6 +69,9 @@ def test_learned_row_is_the_pipeline_and_truth_row_keeps_its_residual(ball_root,
     assert "truth_fit_median_cm" in res["truth"] and "truth_fit_median_cm" not in res["learned"]
     for row in res.values():
         assert 0 <= row["coverage_gaussians"] <= 1 and 0 <= row["precision_gaussians"] <= 1
+        terms = {k: v for k, v in row.items() if k.startswith("objective_") and k != "objective_total"}
+        assert terms["objective_rgb"] > 0 and terms["objective_alpha"] > 0
+        assert row["objective_total"] == pytest.approx(sum(terms.values()), rel=1e-6)  # float32 sums
 
 
 def test_bench_pgi_checks_its_arguments_and_needs_ground_truth(tmp_path, ball_root, ball_subject):

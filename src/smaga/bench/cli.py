@@ -69,6 +69,8 @@ def pgi(args: argparse.Namespace) -> None:
               f"  IoU {r['silhouette_iou']:.3f}  rays within 3 cm {r.get('depth_within', float('nan')):.3f}"
               f" (garment {r.get('depth_within_garment', float('nan')):.3f})  residual moved"
               f" {r['residual_moved_cm']:.2f} cm  {r['train_seconds']:.0f} s{fit}")
+        print(f"{'':>8}  objective on 32 shared batches: rgb {r['objective_rgb']:.5f}  alpha {r['objective_alpha']:.5f}"
+              f"  total {r['objective_total']:.5f}")
 
 
 def warp(args: argparse.Namespace) -> None:

@@ -21,9 +21,19 @@ from smaga.config import SmagaConfig
 from smaga.distill.stage import distil
 from smaga.errors import SmagaError
 from smaga.io.subject import PreparedSubject
-from smaga.nerf4d.model import NeRF4D
+from smaga.nerf4d.model import NeRF4D, render_rays
 from smaga.nerf4d.stage import Setup, provenance, setup
-from smaga.nerf4d.train import Views, silhouette_iou, train
+from smaga.nerf4d.train import (
+    Fit,
+    Views,
+    deform_weights,
+    gather_rays,
+    losses,
+    ray_pools,
+    sample_rays,
+    silhouette_iou,
+    train,
+)
 from smaga.nerf4d.warp import SkeletonWarp
 
 ROWS = ("learned", "truth")
@@ -47,6 +57,25 @@ def fit_truth(model: NeRF4D, warp: SkeletonWarp, views: Views, parts: list[np.nd
         return error_summary((c.target - model.offset(c.x_sk, c.times, c.eye_sk)).norm(dim=-1))
 
 
+@torch.no_grad()
+def objective(s: Setup, fit: Fit, cfg: SmagaConfig, batches: int = 32, seed: int = 1) -> dict[str, float]:
+    """The training objective's terms (weighted, as `train` sums them at the end of training), averaged over
+    `batches` fresh batches drawn uniformly over the views. The draws depend only on `seed`, so the rows are
+    scored on the same rays: which deformation the objective prefers."""
+    c = cfg.nerf4d
+    gen = torch.Generator().manual_seed(seed)
+    fg, bg = ray_pools(s.views, fit.near, fit.far)
+    mean: dict[str, float] = {}
+    for _ in range(batches):
+        vids, pix = sample_rays(fg, bg, c, gen)
+        o, d, n, f, rgb, mask = gather_rays(s.views, vids, pix, fit.near, fit.far)
+        out = render_rays(s.model, s.warp, s.grid, fit.occ, o, d, n, f, s.views.times[vids.to(s.views.times.device)],
+                          c.samples, generator=gen)
+        for k, v in losses(s.model, out, rgb, mask, c, 1.0, deform_weights(out["x_sk"], s.warp, c)).items():
+            mean[k] = mean.get(k, 0.0) + float(v) / batches
+    return mean
+
+
 def _row(cfg: SmagaConfig, subject: PreparedSubject, s: Setup, fit_error: dict[str, float] | None) -> dict[str, float]:
     """Train `s.model` as `smaga nerf4d` does, distil it as `smaga distill` does; the row's figures."""
     c = cfg.nerf4d
@@ -55,11 +84,13 @@ def _row(cfg: SmagaConfig, subject: PreparedSubject, s: Setup, fit_error: dict[s
     fit = train(s.model, s.warp, s.views, s.grid, s.occ, s.near, s.far, c, cfg.seed)
     seconds = time.perf_counter() - start
     ious = silhouette_iou(s.model, s.warp, s.views, s.grid, fit.occ, fit.near, fit.far, c.samples, c.iou_stride)
+    terms = objective(s, fit, cfg)
     moved = max(float((v - before[k]).abs().max()) for k, v in s.model.deform.state_dict().items())
     _, _, summary = distil(cfg, s.model.cpu(), s.grid, fit.occ.cpu(), provenance(cfg, subject, s), subject,
                            sum(ious) / len(ious))
     row = {k: float(summary[k]) for k in FIGURES if k in summary}
     row |= {"train_seconds": seconds, "residual_moved_cm": 100 * moved}
+    row |= {f"objective_{k}": v for k, v in terms.items()}
     if fit_error is not None:
         row |= {f"truth_fit_{k}": v for k, v in fit_error.items()}
     return row
