@@ -46,20 +46,30 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def pgi(args: argparse.Namespace) -> None:
-    from smaga.bench.pgi import run
+def _configured(args: argparse.Namespace):
+    """The composed config of a bench's overrides, with torch's threads set (`--threads` checked first)."""
     from smaga.config import compose
     from smaga.runtime import configure_torch
 
     if args.threads <= 0:
-        raise SmagaError("bench pgi: --threads must be positive")
+        raise SmagaError(f"bench {args.what}: --threads must be positive")
     cfg = compose(args.overrides)
     configure_torch(args.threads, cfg.device)
+    return cfg
+
+
+def _print_json(res) -> None:
+    json.dump(res, sys.stdout, indent=1)
+    sys.stdout.write("\n")
+
+
+def pgi(args: argparse.Namespace) -> None:
+    from smaga.bench.pgi import run
+
+    cfg = _configured(args)
     res = run(cfg, [r for r in args.rows.split(",") if r], args.iterations)
     if args.json:
-        json.dump(res, sys.stdout, indent=1)
-        sys.stdout.write("\n")
-        return
+        return _print_json(res)
     print(f"{cfg.subject.name}: PGI at the canonical frame, the 4D NeRF's residual learned or fitted to the ground "
           "truth and frozen")
     for name, r in res.items():
@@ -77,19 +87,12 @@ def warp(args: argparse.Namespace) -> None:
     import torch
 
     from smaga.bench.warp import run
-    from smaga.config import compose
-    from smaga.runtime import configure_torch
 
-    if args.threads <= 0:
-        raise SmagaError("bench warp: --threads must be positive")
-    cfg = compose(args.overrides)
-    configure_torch(args.threads, cfg.device)
+    cfg = _configured(args)
     torch.manual_seed(0)
     res = run(cfg, args.stride, args.iterations)
     if args.json:
-        json.dump(res, sys.stdout, indent=1)
-        sys.stdout.write("\n")
-        return
+        return _print_json(res)
     print(f"{cfg.subject.name}: ground-truth vertices carried to the canonical frame, distance to their canonical "
           "position (cm), median / p90")
     for part, rows in res.items():
@@ -101,19 +104,14 @@ def headroom(args: argparse.Namespace) -> None:
     import torch
 
     from smaga.bench.headroom import SPLITS, run
-    from smaga.config import compose
-    from smaga.runtime import configure_torch
 
     if args.epochs <= 0 or args.k <= 0 or args.threads <= 0:
         raise SmagaError("bench headroom: --epochs, --k and --threads must be positive")
-    cfg = compose(args.overrides)
-    configure_torch(args.threads, cfg.device)
+    cfg = _configured(args)
     torch.manual_seed(0)
     res = run(cfg, [m for m in args.modes.split(",") if m], args.epochs, args.k)
     if args.json:
-        json.dump(res, sys.stdout, indent=1)
-        sys.stdout.write("\n")
-        return
+        return _print_json(res)
     nodes = res.pop("nodes")
     print(f"{int(nodes['total'])} nodes, {int(nodes['garment'])} on the garment; PSNR (dB), difference to `model`; "
           "median node error on test_pose (mm)")
@@ -147,5 +145,4 @@ def main(argv: list[str]) -> None:
                       f"  x{cell['speedup_vs_torch']:<6} img {cell['max_abs_image_diff']:.1e}"
                       f"  grad {cell['max_rel_grad_diff']:.1e}  rss {cell['peak_rss_mb']:.0f} MB", flush=True)
     if args.json:
-        json.dump(cells, sys.stdout, indent=1)
-        sys.stdout.write("\n")
+        _print_json(cells)
