@@ -6,7 +6,9 @@ The `truth` row trains the 4D NeRF exactly as `smaga nerf4d` does (same config, 
 that before training its residual is fitted to the ground-truth motion of every training view but the canonical
 one (garment and body vertices, as `smaga bench warp`'s third row) and then frozen. The canonical field learns
 through that deformation, and `smaga distill`'s code turns it into Gaussians. The `learned` row is the
-pipeline's own path, run in the same process as the baseline. Nothing is written: both models live in memory.
+pipeline's own path, run in the same process as the baseline. Each row also scores the training objective's
+terms on the same fresh batches (`objective`): which of the two deformations the objective prefers. Nothing is
+written: both models live in memory. See docs/pgi.md ("The true deformation").
 """
 
 from __future__ import annotations
