@@ -1,7 +1,8 @@
 """`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--threads T]` and
 `smaga bench headroom [--modes A,B] [--epochs E] [--threads T] [--json] [overrides ...]` and
 `smaga bench warp [--stride S] [--iterations I] [--threads T] [--json] [overrides ...]` and
-`smaga bench pgi [--rows learned,truth] [--iterations I] [--threads T] [--json] [overrides ...]`."""
+`smaga bench pgi [--rows learned,truth] [--iterations I] [--frontier [--grid RULE=V,...]] [--threads T] [--json]
+[overrides ...]` and `smaga bench distill [--grid RULE=V,...] [--threads T] [--json] [overrides ...]`."""
 
 from __future__ import annotations
 
@@ -40,9 +41,18 @@ def _parser() -> argparse.ArgumentParser:
                        "frozen, beside the learned one (synthetic subjects; trains one 4D NeRF per row)")
     g.add_argument("--rows", default="learned,truth", help="learned (the pipeline's path) and/or truth, comma-separated")
     g.add_argument("--iterations", type=int, default=600, help="Adam steps of the residual fitted to the truth")
+    g.add_argument("--frontier", action="store_true", help="also sweep each row's model through distill's rules")
     g.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     g.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
-    g.add_argument("overrides", nargs="*", help="config overrides, e.g. paths.root=DIR subject=skirt_long")
+    d = sub.add_parser("distill", help="the distillation's coverage-precision frontier on a trained 4D NeRF "
+                       "(synthetic subjects): every combination of distill's shares, scored against the ground truth")
+    d.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
+    d.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
+    for q in (g, d):
+        q.add_argument("--grid", action="append", default=[], metavar="RULE=V1,V2",
+                       help="values of one of distill's rules to sweep (repeatable; replaces that rule's default "
+                       "values): threshold, shell, carve_fraction, hidden_fraction, silhouette_fraction")
+        q.add_argument("overrides", nargs="*", help="config overrides, e.g. paths.root=DIR subject=skirt_long")
     return p
 
 
@@ -63,11 +73,41 @@ def _print_json(res) -> None:
     sys.stdout.write("\n")
 
 
+def _print_frontier(res: dict, indent: str = "") -> None:
+    """A sweep's default and its frontier rows, one line each."""
+    def line(r: dict) -> str:
+        return (f"coverage {r['coverage']:.3f}  precision {r['precision']:.3f}  ({r['n_gaussians']} Gaussians)"
+                + ("  meets the bar" if r["meets_bar"] else ""))
+
+    rows = res["rows"]
+    print(f"{indent}distill's defaults: {line(res['default'])}")
+    print(f"{indent}frontier of {len(rows)} settings ({sum(r['meets_bar'] for r in rows)} meet the bar):")
+    keys = [k for k in rows[0] if k not in ("coverage", "precision", "n_gaussians", "meets_bar", "frontier")]
+    for r in sorted((r for r in rows if r["frontier"]), key=lambda r: r["coverage"]):
+        print(f"{indent}  " + " ".join(f"{k} {r[k]:g}" for k in keys) + f": {line(r)}")
+
+
+def distill(args: argparse.Namespace) -> None:
+    from smaga.bench.frontier import parse_grid, run
+
+    grid = parse_grid(args.grid)
+    cfg = _configured(args)
+    res = run(cfg, grid)
+    if args.json:
+        return _print_json(res)
+    print(f"{cfg.subject.name}: distill's rules on the committed 4D NeRF, PGI figures at the canonical frame")
+    _print_frontier(res)
+
+
 def pgi(args: argparse.Namespace) -> None:
+    from smaga.bench.frontier import parse_grid
     from smaga.bench.pgi import run
 
+    if args.grid and not args.frontier:
+        raise SmagaError("bench pgi: --grid needs --frontier")
+    grid = parse_grid(args.grid) if args.frontier else None
     cfg = _configured(args)
-    res = run(cfg, [r for r in args.rows.split(",") if r], args.iterations)
+    res = run(cfg, [r for r in args.rows.split(",") if r], args.iterations, grid=grid)
     if args.json:
         return _print_json(res)
     print(f"{cfg.subject.name}: PGI at the canonical frame, the 4D NeRF's residual learned or fitted to the ground "
@@ -81,6 +121,8 @@ def pgi(args: argparse.Namespace) -> None:
               f" {r['residual_moved_cm']:.2f} cm  {r['train_seconds']:.0f} s{fit}")
         print(f"{'':>8}  objective on 32 shared batches: rgb {r['objective_rgb']:.5f}  alpha {r['objective_alpha']:.5f}"
               f"  total {r['objective_total']:.5f}")
+        if "frontier" in r:
+            _print_frontier(r["frontier"], " " * 10)
 
 
 def warp(args: argparse.Namespace) -> None:
@@ -131,6 +173,8 @@ def main(argv: list[str]) -> None:
         return warp(args)
     if args.what == "pgi":
         return pgi(args)
+    if args.what == "distill":
+        return distill(args)
     if min(args.n) <= 0 or min(args.sizes) <= 0 or args.repeats <= 0 or args.torch_repeats <= 0 or args.threads <= 0:
         raise SmagaError("bench render: --n, --sizes, --repeats, --torch-repeats and --threads must be positive")
     from smaga.bench.render import run_cell

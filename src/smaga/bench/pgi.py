@@ -8,7 +8,8 @@ one (garment and body vertices, as `smaga bench warp`'s third row) and then froz
 through that deformation, and `smaga distill`'s code turns it into Gaussians. The `learned` row is the
 pipeline's own path, run in the same process as the baseline. Each row also scores the training objective's
 terms on the same fresh batches (`objective`): which of the two deformations the objective prefers. Nothing is
-written: both models live in memory. See docs/pgi.md ("The true deformation").
+written: both models live in memory. With `--frontier`, each row's model is also swept through distill's rules
+(`smaga.bench.frontier`). See docs/pgi.md ("The true deformation").
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ import time
 import numpy as np
 import torch
 
+from smaga.bench.frontier import sweep
 from smaga.bench.warp import PARTS, Carried, carry, error_summary, fit_residual, vertex_subset
 from smaga.config import SmagaConfig
 from smaga.distill.stage import distil
@@ -78,8 +80,10 @@ def objective(s: Setup, fit: Fit, cfg: SmagaConfig, batches: int = 32, seed: int
     return mean
 
 
-def _row(cfg: SmagaConfig, subject: PreparedSubject, s: Setup, fit_error: dict[str, float] | None) -> dict[str, float]:
-    """Train `s.model` as `smaga nerf4d` does, distil it as `smaga distill` does; the row's figures."""
+def _row(cfg: SmagaConfig, subject: PreparedSubject, s: Setup, fit_error: dict[str, float] | None,
+         grid: dict[str, list[float]] | None) -> dict:
+    """Train `s.model` as `smaga nerf4d` does, distil it as `smaga distill` does; the row's figures, and with a
+    `grid` the distillation's frontier on the trained model (`smaga.bench.frontier.sweep`)."""
     c = cfg.nerf4d
     before = {k: v.detach().clone() for k, v in s.model.deform.state_dict().items()}
     start = time.perf_counter()
@@ -88,18 +92,21 @@ def _row(cfg: SmagaConfig, subject: PreparedSubject, s: Setup, fit_error: dict[s
     ious = silhouette_iou(s.model, s.warp, s.views, s.grid, fit.occ, fit.near, fit.far, c.samples, c.iou_stride)
     terms = objective(s, fit, cfg)
     moved = max(float((v - before[k]).abs().max()) for k, v in s.model.deform.state_dict().items())
-    _, _, summary = distil(cfg, s.model.cpu(), s.grid, fit.occ.cpu(), provenance(cfg, subject, s), subject,
-                           sum(ious) / len(ious))
+    meta = provenance(cfg, subject, s)
+    _, _, summary = distil(cfg, s.model.cpu(), s.grid, fit.occ.cpu(), meta, subject, sum(ious) / len(ious))
     row = {k: float(summary[k]) for k in FIGURES if k in summary}
     row |= {"train_seconds": seconds, "residual_moved_cm": 100 * moved}
     row |= {f"objective_{k}": v for k, v in terms.items()}
     if fit_error is not None:
         row |= {f"truth_fit_{k}": v for k, v in fit_error.items()}
+    if grid is not None:
+        row["frontier"] = sweep(cfg, s.model, s.grid, fit.occ.cpu(), meta, subject, grid)
     return row
 
 
-def run(cfg: SmagaConfig, rows: list[str], iterations: int, lr: float = 0.02) -> dict[str, dict[str, float]]:
-    """{row: figures} for `cfg.subject`, rows among ROWS."""
+def run(cfg: SmagaConfig, rows: list[str], iterations: int, lr: float = 0.02,
+        grid: dict[str, list[float]] | None = None) -> dict[str, dict]:
+    """{row: figures} for `cfg.subject`, rows among ROWS; with a `grid`, each row's distillation frontier too."""
     if not rows or any(r not in ROWS for r in rows):
         raise SmagaError(f"bench pgi: --rows {','.join(rows)}: expected some of {','.join(ROWS)}")
     if iterations <= 0:
@@ -116,5 +123,5 @@ def run(cfg: SmagaConfig, rows: list[str], iterations: int, lr: float = 0.02) ->
             parts = [vertex_subset(subject.gt(f"{p}_vertices")) for p in PARTS]
             fit_error = fit_truth(s.model, s.warp, s.views, parts, cfg.nerf4d.w_deform_tv,
                                   cfg.nerf4d.w_deform_time, iterations, lr)
-        out[name] = _row(cfg, subject, s, fit_error)
+        out[name] = _row(cfg, subject, s, fit_error, grid)
     return out

@@ -14,19 +14,26 @@ from __future__ import annotations
 
 import torch
 
-from smaga.nerf4d.hull import carve
+from smaga.nerf4d.hull import held, mask_votes
 from smaga.nerf4d.train import Views, heading_weights, view_headings
 from smaga.nerf4d.warp import SkeletonWarp
 
 
-def silhouette_consistent(x: torch.Tensor, warp: SkeletonWarp, views: Views, fraction: float,
-                          dilate_px: int, balance: float = 0.0, bins: int = 12) -> torch.Tensor:
-    """[N] bool: canonical points [N, 3] that project inside the dilated mask in at least `fraction` of the
-    training views' votes, carried into each by the skeleton warp the NeRF was trained with
-    (`smaga.distill.depth.warp_of`; the hull's test, `smaga.nerf4d.hull.carve`: a view whose image a point leaves
-    cannot rule it out). A view's vote is count^-balance, count = the views in its one of `bins` heading sectors
-    (0: one vote each; 1: every occupied sector holds the same vote)."""
+def silhouette_votes(x: torch.Tensor, warp: SkeletonWarp, views: Views, dilate_px: int, balance: float = 0.0,
+                     bins: int = 12) -> tuple[torch.Tensor, float]:
+    """The training views' votes for canonical points [N, 3] being inside their dilated masks, carried into each
+    view by the skeleton warp the NeRF was trained with (`smaga.distill.depth.warp_of`; a view whose image a
+    point leaves cannot rule it out): [N] float64 and the votes' total. A view's vote is count^-balance, count =
+    the views in its one of `bins` heading sectors (0: one vote each; 1: every occupied sector holds the same
+    vote)."""
     votes = heading_weights(view_headings(warp, views), bins, balance)
     w = warp.canonical_weights(x)
-    return carve(lambda v: warp.forward(x, int(views.times[v]), w), views.cams, views.mask.numpy(), fraction,
-                 dilate_px, weights=votes)
+    return mask_votes(lambda v: warp.forward(x, int(views.times[v]), w), views.cams, views.mask.numpy(), dilate_px,
+                      weights=votes)
+
+
+def silhouette_consistent(x: torch.Tensor, warp: SkeletonWarp, views: Views, fraction: float,
+                          dilate_px: int, balance: float = 0.0, bins: int = 12) -> torch.Tensor:
+    """[N] bool: canonical points [N, 3] inside the dilated mask in at least `fraction` of the training views'
+    votes (`silhouette_votes`; the hull's test, `smaga.nerf4d.hull.carve`)."""
+    return held(*silhouette_votes(x, warp, views, dilate_px, balance, bins), fraction)

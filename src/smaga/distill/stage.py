@@ -10,28 +10,19 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 
 import numpy as np
 import torch
-from scipy.spatial import cKDTree
 
 from smaga.config import SmagaConfig
 from smaga.distill.config import DistillConfig
-from smaga.distill.carve import carve_votes, carved, interior
 from smaga.distill.depth import RayDepths, ray_depths, warp_of
 from smaga.distill.depth_error import depth_metrics, signed_depth_errors
-from smaga.distill.grid import (
-    cluster_means,
-    frame_samples,
-    knn_scale,
-    threshold_shell,
-    time_averaged_density,
-    voxel_clusters,
-)
-from smaga.distill.silhouette import silhouette_consistent
+from smaga.distill.grid import cluster_means, frame_samples, knn_scale, voxel_clusters
+from smaga.distill.evidence import SilhouetteVotes, gather, select
+from smaga.distill.silhouette import silhouette_votes
 from smaga.distill.surface import coverage, dense_surface, precision, sample_surface
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
@@ -39,7 +30,8 @@ from smaga.io.ply import GaussianPly, write_ply
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.hull import Grid
 from smaga.nerf4d.model import CHECKPOINT, NeRF4D, load_checkpoint
-from smaga.nerf4d.train import load_views
+from smaga.nerf4d.train import Views, load_views
+from smaga.nerf4d.warp import SkeletonWarp
 from smaga.nerf4d.stage import METRICS as NERF_METRICS
 from smaga.synth.clothed import ClothedScene
 
@@ -48,70 +40,43 @@ _SURFACE_SAMPLES = 200_000  # per mesh, for distances to the ground-truth surfac
 _SH_C0 = 0.28209479177387814  # degree-0 real spherical harmonic: rgb = 0.5 + C0 * f_dc
 
 
-def near_surface(x: np.ndarray, surface: np.ndarray, band: float) -> np.ndarray:
-    """[N] bool: points [N, 3] within `band` metres of a termination point [P, 3]."""
-    if len(surface) == 0:
-        return np.zeros(len(x), bool)
-    dist, _ = cKDTree(surface).query(x, k=1, distance_upper_bound=band * 1.0001)
-    return dist <= band
-
-
 def distill_gaussians(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig,
                       device: str = "cpu", rays: RayDepths | None = None,
-                      consistent: Callable[[torch.Tensor], torch.Tensor] | None = None) -> dict[str, np.ndarray]:
+                      silhouette: SilhouetteVotes | None = None) -> dict[str, np.ndarray]:
     """Canonical Gaussians of a trained model: means [K, 3], rgb [K, 3], scale [K] (isotropic, metres).
 
     rays: the training rays' termination points and depth maps; with c.surface_band > 0, thresholded voxels
     farther than the band from all the points are dropped, and with c.carve_margin > 0 those that enough views
     see through and, with c.hidden_fraction > 0, those hidden behind the surface in nearly every view
     (smaga.distill.carve).
-    consistent: canonical points [N, 3] -> [N] bool, the silhouette test (smaga.distill.silhouette); voxels
-    it rejects are dropped. None: no test.
+    silhouette: canonical points [N, 3] -> the views' votes for them (smaga.distill.silhouette); voxels held by
+    fewer than c.silhouette_fraction of the votes are dropped. None: no test.
     """
-    hi = hull.lo + np.asarray(hull.shape) * hull.voxel
-    grid = Grid.around(hull.lo, hi, c.grid_resolution)
-    x = grid.centres()
-    inside = hull.lookup(hull_occ, x)  # the NeRF never puts matter outside its hull
-    times = frame_samples(model.n_times, c.time_samples)
-    density = torch.zeros(x.shape[0])
-    model = model.to(device)
-    density[inside] = time_averaged_density(model, x[inside].to(device), times).cpu()
-    keep = threshold_shell(density.reshape(grid.shape).numpy(), c.threshold, c.shell / grid.voxel).reshape(-1)
-    if rays is not None and c.surface_band > 0 and keep.any():
-        keep[np.flatnonzero(keep)] = near_surface(x[keep].numpy(), rays.points, c.surface_band)
-    n_carved = n_interior = 0
-    if rays is not None and c.carve_margin > 0 and keep.any():
-        votes = carve_votes(model.cpu(), rays, hull, hull_occ, grid, c.carve_margin)
-        drop = keep & carved(votes.free, votes.surface, c.carve_fraction).numpy()
-        keep &= ~drop
-        n_carved = int(drop.sum())
-        if c.hidden_fraction > 0:
-            drop = keep & interior(votes, c.hidden_fraction).numpy()
-            keep &= ~drop
-            n_interior = int(drop.sum())
-        model = model.to(device)
-    n_outside = 0
-    if consistent is not None and keep.any():
-        drop = np.flatnonzero(keep)[~consistent(x[keep]).numpy()]
-        keep[drop] = False
-        n_outside = len(drop)
+    ev = gather(model, hull, hull_occ, c, device, rays, silhouette)
+    keep, n = select(ev, c)
     if not keep.any():
         raise SmagaError(
-            f"distill: no voxel has time-averaged density above {c.threshold}/m (max {float(density.max()):.1f}/m)"
-            f" within {c.surface_band} m of a ray's termination point, not carved ({n_carved} carved), not hidden"
-            f" ({n_interior} interior) and inside the silhouettes ({n_outside} outside); lower distill.threshold,"
-            " widen distill.surface_band, raise distill.carve_fraction or distill.hidden_fraction, lower"
-            " distill.silhouette_fraction or train the 4D NeRF longer"
+            f"distill: no voxel has time-averaged density above {c.threshold}/m (max {float(ev.density.max()):.1f}/m)"
+            f" within {c.surface_band} m of a ray's termination point, not carved ({n['carved']} carved), not hidden"
+            f" ({n['interior']} interior) and inside the silhouettes ({n['outside']} outside); lower"
+            " distill.threshold, widen distill.surface_band, raise distill.carve_fraction or distill.hidden_fraction,"
+            " lower distill.silhouette_fraction or train the 4D NeRF longer"
         )
-    pts, w = x[keep], density[keep]
+    pts, w = ev.x[keep], ev.density[keep]
     with torch.no_grad():  # colour of the canonical frame (view 0): the pose the Gaussians are placed in
         rgb = model.canonical(pts.to(device), torch.zeros(len(pts), dtype=torch.long, device=device))[1].cpu()
-    labels, _ = voxel_clusters(pts.numpy().astype(np.float64), c.n_gaussians, grid.lo, grid.voxel)
-    wn = w.numpy().astype(np.float64)
-    means = cluster_means(pts.numpy().astype(np.float64), labels, wn)
-    colours = cluster_means(rgb.numpy().astype(np.float64), labels, wn)
+    labels, means = clusters(pts.numpy().astype(np.float64), w.numpy().astype(np.float64), c.n_gaussians, ev.grid)
+    colours = cluster_means(rgb.numpy().astype(np.float64), labels, w.numpy().astype(np.float64))
     return {"means": means, "rgb": colours, "scale": knn_scale(means), "voxels": np.asarray(int(keep.sum())),
-            "carved": np.asarray(n_carved), "interior": np.asarray(n_interior), "outside": np.asarray(n_outside)}
+            "carved": np.asarray(n["carved"]), "interior": np.asarray(n["interior"]),
+            "outside": np.asarray(n["outside"])}
+
+
+def clusters(pts: np.ndarray, density: np.ndarray, n: int, grid: Grid) -> tuple[np.ndarray, np.ndarray]:
+    """Kept voxel centres [M, 3] and their densities [M] -> cluster labels [M] and the density-weighted cluster
+    means [K, 3], K <= n (voxel-grid clustering from the grid's own voxel side up)."""
+    labels, _ = voxel_clusters(pts, n, grid.lo, grid.voxel)
+    return labels, cluster_means(pts, labels, density)
 
 
 def template_gaussians(subject: PreparedSubject, frame: int, c: DistillConfig, seed: int) -> dict[str, np.ndarray]:
@@ -136,18 +101,40 @@ def write_gaussians(path: Path, g: dict[str, np.ndarray], opacity: float) -> Non
     ))
 
 
+def clothed_surface(subject: PreparedSubject, frame: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """The ground truth the PGI bar is measured against at `frame`: the garment's vertices [n, 3] and a dense
+    point stand-in [M, 3] for the clothed surface (body plus garment)."""
+    body = (np.asarray(subject.gt("body_vertices")[frame]), np.asarray(subject.gt("body_faces"), np.int64))
+    garment = (np.asarray(subject.gt("garment_vertices")[frame]), np.asarray(subject.gt("garment_faces"), np.int64))
+    return garment[0], dense_surface([body, garment], _SURFACE_SAMPLES, np.random.default_rng(seed))
+
+
 def pgi_metrics(subject: PreparedSubject, frame: int, pgi: np.ndarray, template: np.ndarray, radius: float,
                 seed: int) -> dict[str, float]:
     """The PGI bar's figures at the canonical frame: garment coverage and clothed-surface precision."""
-    body = (np.asarray(subject.gt("body_vertices")[frame]), np.asarray(subject.gt("body_faces"), np.int64))
-    garment = (np.asarray(subject.gt("garment_vertices")[frame]), np.asarray(subject.gt("garment_faces"), np.int64))
-    surface = dense_surface([body, garment], _SURFACE_SAMPLES, np.random.default_rng(seed))
+    garment, surface = clothed_surface(subject, frame, seed)
     return {
-        "coverage_gaussians": coverage(garment[0], pgi, radius),
-        "coverage_template": coverage(garment[0], template, radius),
+        "coverage_gaussians": coverage(garment, pgi, radius),
+        "coverage_template": coverage(garment, template, radius),
         "precision_gaussians": precision(pgi, surface, radius),
         "precision_template": precision(template, surface, radius),
     }
+
+
+def training_rays(c: DistillConfig, model: NeRF4D, warp: SkeletonWarp, views: Views, hull: Grid,
+                  hull_occ: torch.Tensor) -> RayDepths | None:
+    """The surface_frames views' termination points and depth maps, or None when neither the band nor carving
+    needs them."""
+    if c.surface_band <= 0 and c.carve_margin <= 0:
+        return None
+    used = frame_samples(len(views), c.surface_frames)
+    return ray_depths(model, warp, views, hull, hull_occ, used, c.surface_samples, c.carve_quantile)
+
+
+def silhouette_of(c: DistillConfig, warp: SkeletonWarp, views: Views) -> SilhouetteVotes:
+    """The silhouette test's votes at c's dilation and heading balance."""
+    return partial(silhouette_votes, warp=warp, views=views, dilate_px=c.silhouette_dilate_px,
+                   balance=c.silhouette_balance, bins=c.silhouette_bins)
 
 
 def _nerf_iou(nerf_dir: Path) -> float:
@@ -165,14 +152,9 @@ def distil(cfg: SmagaConfig, model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, 
     frame = int(meta["frames"][0])  # the canonical frame: the first training frame
     warp = warp_of(subject, meta)
     views = load_views(subject, warp, list(meta["cameras"]))  # loaded once for the rays and the silhouettes
-    rays = None
-    if c.surface_band > 0 or c.carve_margin > 0:
-        used = frame_samples(len(views), c.surface_frames)
-        rays = ray_depths(model, warp, views, hull, hull_occ, used, c.surface_samples, c.carve_quantile)
-    consistent = (partial(silhouette_consistent, warp=warp, views=views, fraction=c.silhouette_fraction,
-                          dilate_px=c.silhouette_dilate_px, balance=c.silhouette_balance, bins=c.silhouette_bins)
-                  if c.silhouette_fraction > 0 else None)
-    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays, consistent)
+    rays = training_rays(c, model, warp, views, hull, hull_occ)
+    pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays,
+                            silhouette_of(c, warp, views) if c.silhouette_fraction > 0 else None)
     template = template_gaussians(subject, frame, c, cfg.seed) if subject.has_gt() else None
     summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]),
                "carved_voxels": int(pgi["carved"]), "interior_voxels": int(pgi["interior"]),

@@ -72,6 +72,40 @@ def dilate_masks(masks: np.ndarray, pixels: int, threshold: float = 0.5) -> np.n
     return np.stack([ndimage.binary_dilation(m, ball, iterations=pixels) for m in fg])
 
 
+def mask_votes(
+    points_at: Callable[[int], torch.Tensor],
+    cams: list[Camera],
+    masks: np.ndarray,
+    dilate_px: int,
+    mask_threshold: float = 0.5,
+    weights: torch.Tensor | None = None,
+) -> tuple[torch.Tensor, float]:
+    """The views' votes for points being inside their masks: [P] float64 (the weights of the views that hold
+    each point) and the weights' sum. Arguments as `carve`'s."""
+    V = len(cams)
+    assert masks.ndim == 3 and masks.shape[0] == V, f"masks {masks.shape} != [{V}, H, W]"
+    w = torch.ones(V, dtype=torch.float64) if weights is None else torch.as_tensor(weights, dtype=torch.float64)
+    assert w.shape == (V,), f"weights {tuple(w.shape)} != [{V}]"
+    fg = torch.as_tensor(dilate_masks(masks, dilate_px, mask_threshold))
+    votes = None
+    for v, cam in enumerate(cams):
+        uv, z = project(points_at(v), cam)
+        px = torch.floor(uv).long()
+        H, W = fg.shape[1:]
+        seen = (z > 1e-6) & (px[:, 0] >= 0) & (px[:, 0] < W) & (px[:, 1] >= 0) & (px[:, 1] < H)
+        hit = ~seen
+        hit[seen] = fg[v, px[seen, 1], px[seen, 0]]
+        votes = hit * w[v] if votes is None else votes + hit * w[v]
+    assert votes is not None, "carve needs at least one view"
+    return votes, float(w.sum())
+
+
+def held(votes: torch.Tensor, total: float, min_fraction: float) -> torch.Tensor:
+    """[P] bool: `mask_votes`' points held by at least `min_fraction` of the views' total vote."""
+    # at unit weights: integer votes >= min_fraction * V, the hull's test since session 1
+    return votes >= min_fraction * total - 1e-9
+
+
 def carve(
     points_at: Callable[[int], torch.Tensor],
     cams: list[Camera],
@@ -96,23 +130,7 @@ def carve(
     Returns:
         [P] bool occupancy.
     """
-    V = len(cams)
-    assert masks.ndim == 3 and masks.shape[0] == V, f"masks {masks.shape} != [{V}, H, W]"
-    w = torch.ones(V, dtype=torch.float64) if weights is None else torch.as_tensor(weights, dtype=torch.float64)
-    assert w.shape == (V,), f"weights {tuple(w.shape)} != [{V}]"
-    fg = torch.as_tensor(dilate_masks(masks, dilate_px, mask_threshold))
-    votes = None
-    for v, cam in enumerate(cams):
-        uv, z = project(points_at(v), cam)
-        px = torch.floor(uv).long()
-        H, W = fg.shape[1:]
-        seen = (z > 1e-6) & (px[:, 0] >= 0) & (px[:, 0] < W) & (px[:, 1] >= 0) & (px[:, 1] < H)
-        hit = ~seen
-        hit[seen] = fg[v, px[seen, 1], px[seen, 0]]
-        votes = hit * w[v] if votes is None else votes + hit * w[v]
-    assert votes is not None, "carve needs at least one view"
-    # at unit weights: integer votes >= min_fraction * V, the hull's test since session 1
-    return votes >= min_fraction * float(w.sum()) - 1e-9
+    return held(*mask_votes(points_at, cams, masks, dilate_px, mask_threshold, weights), min_fraction)
 
 
 def depth_ranges(
