@@ -77,13 +77,17 @@ def test_bench_pgi_frontier_sweeps_the_rows_model(trained_ball):
     assert [r["carve_fraction"] for r in row["frontier"]["rows"]] == [0.5, 1.0]
 
 
-def test_bench_distill_errors_are_one_line(trained_ball, tmp_path, ball_subject, capsys):
+def test_bench_distill_errors_are_one_line(trained_ball, tmp_path, ball_subject, capsys, monkeypatch):
     with pytest.raises(SmagaError, match="--grid 'carve=1'"):
         bench_main(["distill", "--grid", "carve=1", *trained_ball])
     with pytest.raises(SmagaError, match="--grid needs --frontier"):
         bench_main(["pgi", "--grid", "carve_fraction=1", *trained_ball])
     with pytest.raises(SmagaError, match="distill.carve_fraction: 1.5"):
         bench_main(["distill", "--grid", "carve_fraction=1.5", *trained_ball])
+    with monkeypatch.context() as m:  # a share out of its domain fails before a row is set up and trained
+        m.setattr("smaga.bench.pgi.setup", lambda *a: pytest.fail("bench pgi set up a row before checking --grid"))
+        with pytest.raises(SmagaError, match="distill.hidden_fraction: 2.0"):
+            run_pgi(compose(trained_ball), ["truth"], iterations=10, grid={"hidden_fraction": [2.0]})
     shutil.copytree(ball_subject, tmp_path / "data" / "prepared" / "ball")
     shutil.rmtree(tmp_path / "data" / "prepared" / "ball" / "gt")
     nerf = compose(trained_ball).paths.models("nerf4d", "ball")

@@ -18,6 +18,7 @@ from dataclasses import replace
 import numpy as np
 
 from smaga.config import SmagaConfig
+from smaga.distill.config import DistillConfig
 from smaga.distill.depth import warp_of
 from smaga.distill.evidence import gather, select
 from smaga.distill.stage import clothed_surface, clusters, silhouette_of, training_rays
@@ -52,6 +53,16 @@ def parse_grid(specs: list[str]) -> dict[str, list[float]]:
     return grid
 
 
+def combinations(c: DistillConfig, grid: dict[str, list[float]]) -> tuple[list[dict], list[DistillConfig]]:
+    """Every combination of `grid`'s settings, and c with each applied; raises SmagaError naming a field out of
+    its domain (checked before any model is trained or gathered)."""
+    settings = [dict(zip(grid, values)) for values in itertools.product(*grid.values())]
+    configs = [replace(c, **s) for s in settings]
+    for ci in [c, *configs]:
+        ci.check()
+    return settings, configs
+
+
 def frontier(rows: list[dict]) -> list[bool]:
     """Whether each row {coverage, precision} is Pareto-optimal: no other row is as good on both figures and
     better on one."""
@@ -69,10 +80,7 @@ def sweep(cfg: SmagaConfig, model: NeRF4D, hull: Grid, hull_occ, meta: dict, sub
     if not subject.has_gt():
         raise SmagaError(f"{subject.root / 'gt'}: bench distill needs a synthetic subject's ground truth")
     c = cfg.distill
-    settings = [dict(zip(grid, values)) for values in itertools.product(*grid.values())]
-    configs = [replace(c, **s) for s in settings]
-    for ci in [c, *configs]:
-        ci.check()
+    settings, configs = combinations(c, grid)
     frame = int(meta["frames"][0])
     warp = warp_of(subject, meta)
     views = load_views(subject, warp, list(meta["cameras"]))

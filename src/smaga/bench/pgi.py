@@ -19,7 +19,7 @@ import time
 import numpy as np
 import torch
 
-from smaga.bench.frontier import sweep
+from smaga.bench.frontier import combinations, sweep
 from smaga.bench.warp import PARTS, Carried, carry, error_summary, fit_residual, vertex_subset
 from smaga.config import SmagaConfig
 from smaga.distill.stage import distil
@@ -115,6 +115,8 @@ def run(cfg: SmagaConfig, rows: list[str], iterations: int, lr: float = 0.02,
     if not subject.has_gt():
         raise SmagaError(f"{subject.root / 'gt'}: bench pgi needs a synthetic subject's ground truth")
     cfg.distill.check()
+    if grid is not None:
+        combinations(cfg.distill, grid)  # a share out of its domain fails before any training
     out = {}
     for name in rows:
         s = setup(cfg, subject)  # seeds as the stage does: both rows start from the same untrained model
