@@ -16,6 +16,7 @@ import itertools
 from dataclasses import replace
 
 import numpy as np
+import torch
 
 from smaga.config import SmagaConfig
 from smaga.distill.config import DistillConfig
@@ -73,7 +74,7 @@ def frontier(rows: list[dict]) -> list[bool]:
     return (~beaten.any(1)).tolist()
 
 
-def sweep(cfg: SmagaConfig, model: NeRF4D, hull: Grid, hull_occ, meta: dict, subject: PreparedSubject,
+def sweep(cfg: SmagaConfig, model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, meta: dict, subject: PreparedSubject,
           grid: dict[str, list[float]]) -> dict:
     """{"default": the stage's own settings' figures, "rows": one per combination of `grid`'s settings (the
     others at cfg.distill's), each {settings, coverage, precision, n_gaussians, frontier, meets_bar}}."""

@@ -96,7 +96,7 @@ def mask_votes(
         hit = ~seen
         hit[seen] = fg[v, px[seen, 1], px[seen, 0]]
         votes = hit * w[v] if votes is None else votes + hit * w[v]
-    assert votes is not None, "carve needs at least one view"
+    assert votes is not None, "mask_votes needs at least one view"
     return votes, float(w.sum())
 
 
