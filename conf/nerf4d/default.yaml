@@ -31,12 +31,15 @@ views_per_batch: 16
 samples: 24
 progressive_until: 0.0
 progressive_window: 0.1
+progressive_carry: false
 bg_fraction: 0.2
 heading_balance: 1.0
 heading_bins: 12
 pixel_jitter: false
 lr: 0.02
 lr_final_ratio: 0.05
+deform_lr: 1.0
+deform_start: 0.0
 w_rgb: 1.0
 w_alpha: 1.0
 w_sparsity: 0.002

@@ -57,15 +57,23 @@ def test_learned_row_is_the_pipeline_and_truth_row_keeps_its_residual(ball_root,
     run_stage("distill", cfg)
     stage = json.loads((ball_root / "data" / "canonical" / "ball" / "pgi_metrics.json").read_text())
     capsys.readouterr()
-    bench_main(["pgi", "--threads", "1", "--iterations", "50", "--json", *overrides])
+    bench_main(["warp", "--stride", "6", "--iterations", "5", "--threads", "1", "--json", *overrides])
+    warped = json.loads(capsys.readouterr().out)
+    bench_main(["pgi", "--rows", "learned,truth,started", "--threads", "1", "--iterations", "50", "--json", *overrides])
     res = json.loads(capsys.readouterr().out)
-    assert set(res) == {"learned", "truth"}
+    assert set(res) == {"learned", "truth", "started"}
     for key in ("coverage_gaussians", "precision_gaussians", "n_gaussians"):
         # the same seed, hull, schedule and distillation as `smaga nerf4d` + `smaga distill`
         assert res["learned"][key] == stage[key], key
     assert res["learned"]["silhouette_iou"] == pytest.approx(stage["silhouette_iou"], abs=1e-12)
+    for part in ("garment", "body"):  # the learned row's warp error is `smaga bench warp`'s on the stage's checkpoint
+        for q in ("median_cm", "p90_cm"):
+            assert res["learned"][f"warp_{part}_{q}"] == pytest.approx(warped[part]["residual"][q], rel=1e-5)
     assert res["learned"]["residual_moved_cm"] > 0  # the pipeline's residual trains
     assert res["truth"]["residual_moved_cm"] == 0.0  # the truth's is frozen
+    assert res["started"]["residual_moved_cm"] > 0  # started at the truth's fit, then trained
+    assert res["started"]["truth_fit_median_cm"] == res["truth"]["truth_fit_median_cm"]
+    assert res["started"]["warp_garment_median_cm"] != res["truth"]["warp_garment_median_cm"]
     assert "truth_fit_median_cm" in res["truth"] and "truth_fit_median_cm" not in res["learned"]
     for row in res.values():
         assert 0 <= row["coverage_gaussians"] <= 1 and 0 <= row["precision_gaussians"] <= 1
@@ -76,7 +84,7 @@ def test_learned_row_is_the_pipeline_and_truth_row_keeps_its_residual(ball_root,
 
 def test_bench_pgi_checks_its_arguments_and_needs_ground_truth(tmp_path, ball_root, ball_subject):
     cfg = compose([f"paths.root={ball_root}", "subject.name=ball", "profile=tiny"])
-    with pytest.raises(SmagaError, match="--rows learned,oracle: expected some of learned,truth"):
+    with pytest.raises(SmagaError, match="--rows learned,oracle: expected some of learned,truth,started"):
         run(cfg, ["learned", "oracle"], iterations=10)
     with pytest.raises(SmagaError, match="--iterations must be positive"):
         run(cfg, ["truth"], iterations=0)

@@ -1,8 +1,8 @@
 """`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--threads T]` and
 `smaga bench headroom [--modes A,B] [--epochs E] [--threads T] [--json] [overrides ...]` and
 `smaga bench warp [--stride S] [--iterations I] [--threads T] [--json] [overrides ...]` and
-`smaga bench pgi [--rows learned,truth] [--iterations I] [--frontier [--grid RULE=V,...]] [--threads T] [--json]
-[overrides ...]` and `smaga bench distill [--grid RULE=V,...] [--threads T] [--json] [overrides ...]`."""
+`smaga bench pgi [--rows learned,truth,started] [--iterations I] [--frontier [--grid RULE=V,...]] [--threads T]
+[--json] [overrides ...]` and `smaga bench distill [--grid RULE=V,...] [--threads T] [--json] [overrides ...]`."""
 
 from __future__ import annotations
 
@@ -39,7 +39,9 @@ def _parser() -> argparse.ArgumentParser:
     w.add_argument("overrides", nargs="*", help="config overrides, e.g. paths.root=DIR subject=skirt_long")
     g = sub.add_parser("pgi", help="PGI's figures with the 4D NeRF's residual fitted to the ground truth's motion and "
                        "frozen, beside the learned one (synthetic subjects; trains one 4D NeRF per row)")
-    g.add_argument("--rows", default="learned,truth", help="learned (the pipeline's path) and/or truth, comma-separated")
+    g.add_argument("--rows", default="learned,truth",
+                   help="learned (the pipeline's path), truth (the residual fitted to the ground truth, then frozen)"
+                   " and/or started (fitted, then trained), comma-separated")
     g.add_argument("--iterations", type=int, default=600, help="Adam steps of the residual fitted to the truth")
     g.add_argument("--frontier", action="store_true", help="also sweep each row's model through distill's rules")
     g.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
@@ -121,6 +123,8 @@ def pgi(args: argparse.Namespace) -> None:
               f" {r['residual_moved_cm']:.2f} cm  {r['train_seconds']:.0f} s{fit}")
         print(f"{'':>8}  objective on 32 shared batches: rgb {r['objective_rgb']:.5f}  alpha {r['objective_alpha']:.5f}"
               f"  total {r['objective_total']:.5f}")
+        print(f"{'':>8}  warp error (cm, median / p90, every 6th view): garment {r['warp_garment_median_cm']:.1f} /"
+              f" {r['warp_garment_p90_cm']:.1f}  body {r['warp_body_median_cm']:.1f} / {r['warp_body_p90_cm']:.1f}")
         if "frontier" in r:
             _print_frontier(r["frontier"], " " * 10)
 

@@ -67,6 +67,10 @@ class NeRF4DConfig:
     # (docs/pgi.md "What the residual learns": it did not help)
     progressive_until: float = 0.0
     progressive_window: float = 0.1
+    # with the window: each time slice of the residual that the window admits starts from the offsets of the last
+    # slice admitted before it instead of from zero, so the swing is tracked frame by frame (a free or across-view
+    # residual only; default off: it did not learn the swing, docs/pgi.md "The swing, a minimum of its own")
+    progressive_carry: bool = False
     bg_fraction: float = 0.2  # share of rays from pixels inside the hull's footprint but outside the mask
     # views drawn with probability count^-heading_balance, count = the views whose camera heading in the
     # canonical body frame falls in the same one of heading_bins sectors (0: uniform; 1: every sector equally
@@ -80,6 +84,13 @@ class NeRF4DConfig:
     # optimisation
     lr: float = 0.02
     lr_final_ratio: float = 0.05  # cosine decay to lr * this
+    # the residual's learning rate as a share of lr (times its module's own scale), and the share of training
+    # before it moves at all: Adam steps every offset by about lr metres whatever its gradient's size, so a
+    # residual whose gradients are noise while the field forms random-walks by centimetres (defaults 1 and 0: from
+    # the skeleton's warp neither learns the swing; from the truth's, 0.1 and 0.5 hold it, docs/pgi.md "The swing,
+    # a minimum of its own")
+    deform_lr: float = 1.0
+    deform_start: float = 0.0
     # loss weights
     w_rgb: float = 1.0
     w_alpha: float = 1.0

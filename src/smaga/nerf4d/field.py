@@ -7,6 +7,8 @@ at 1, so every field starts static in time and the time planes only move where t
 
 from __future__ import annotations
 
+import math
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -146,6 +148,17 @@ class OffsetVolume(nn.Module):
             v = F.grid_sample(volume, grid, mode="bilinear", padding_mode="border", align_corners=True)
             out = out + w * v[0, :, :, 0, 0].T
         return out
+
+    def last_slice(self, t: float) -> int:
+        """The last time slice a view at normalised time t in [-1, 1] reads (its upper lerp neighbour)."""
+        return min(math.ceil((t + 1) * 0.5 * (self.time_res - 1) - 1e-6), self.time_res - 1)
+
+    @torch.no_grad()
+    def carry_forward(self, last: int, upto: int) -> None:
+        """Slices last+1 .. upto start from slice `last`'s offsets (a tracker's warm start)."""
+        R = self.res
+        for k in range(last + 1, upto + 1):
+            self.volume[..., k * R : (k + 1) * R] = self.volume[..., last * R : (last + 1) * R]
 
     def slices(self) -> torch.Tensor:
         """[3, R(z), R(y), T, R(x)] view of the volume."""

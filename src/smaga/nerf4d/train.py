@@ -131,6 +131,15 @@ def time_window(cfg: NeRF4DConfig, frac: float, n_times: int) -> int:
     return max(int(round(share * (n_times - 1))), 1)
 
 
+def carry_slices(model: NeRF4D, window: int, admitted: int) -> int:
+    """Warm-start the residual's time slices that the window up to view `window` newly reaches from the last one
+    admitted before (`OffsetVolume.carry_forward`); returns the last slice admitted now."""
+    last = model.deform.last_slice(float(model.time_coord(torch.tensor(window))))
+    if last > admitted:
+        model.deform.carry_forward(admitted, last)
+    return max(last, admitted)
+
+
 def view_headings(warp: SkeletonWarp, views: Views) -> torch.Tensor:
     """[V] azimuth (radians, about canonical +Z) of each view's optical axis in the canonical body frame: the
     camera's forward direction carried back by the inverse of the root's canonical -> frame rotation."""
@@ -251,11 +260,12 @@ def prune_iterations(cfg: NeRF4DConfig) -> set[int]:
     return {min(int(round(f * cfg.iterations)), cfg.iterations - 1) for f in cfg.hull_prune_at}
 
 
-def param_groups(model: NeRF4D, lr: float) -> list[dict]:
+def param_groups(model: NeRF4D, lr: float, deform_lr: float = 1.0, separate: bool = False) -> list[dict]:
     """Adam's parameter groups, each with its `base_lr` for the cosine schedule: the residual's volume learns at
-    its module's `lr_scale` of lr (the motion residual's at lr / K), everything else at lr."""
-    scale = model.deform.lr_scale
-    if scale == 1.0:
+    deform_lr times its module's `lr_scale` of lr (the motion residual's at lr / K), everything else at lr. The
+    residual gets a group of its own, the last, when its rate differs or when `separate`."""
+    scale = model.deform.lr_scale * deform_lr
+    if scale == 1.0 and not separate:
         return [{"params": list(model.parameters()), "lr": lr, "base_lr": lr}]
     deform = set(id(p) for p in model.deform.parameters())
     rest = [p for p in model.parameters() if id(p) not in deform]
@@ -290,12 +300,19 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
     weights = (heading_weights(view_headings(warp, views), cfg.heading_bins, cfg.heading_balance)
                if cfg.heading_balance > 0 else None)
     gen = torch.Generator().manual_seed(seed)
-    opt = torch.optim.Adam(param_groups(model, cfg.lr), eps=1e-15)
+    if cfg.deform_lr < 0 or not 0 <= cfg.deform_start < 1:
+        raise SmagaError(f"nerf4d.deform_lr={cfg.deform_lr}, deform_start={cfg.deform_start}: expected a share of"
+                         " lr >= 0 and a share of training in [0, 1)")
+    opt = torch.optim.Adam(param_groups(model, cfg.lr, cfg.deform_lr, cfg.deform_start > 0), eps=1e-15)
     last: dict[str, float] = {}
     refinements = [{"iteration": 0.0, "voxels": float(occ.sum()), "mean_range": mean_range(near, far)}]
     prune_at = prune_iterations(cfg)
     times = torch.unique(torch.linspace(0, len(views) - 1, max(cfg.hull_prune_times, 1)).round().long())
     steps = torch.stack([pixel_steps(c) for c in views.cams]).to(views.dirs.device) if cfg.pixel_jitter else None
+    if cfg.progressive_carry and (cfg.progressive_until <= 0 or not hasattr(model.deform, "carry_forward")):
+        raise SmagaError(f"nerf4d.progressive_carry with progressive_until={cfg.progressive_until}, residual="
+                         f"{model.spec.residual}: needs a progressive window and a residual with time slices")
+    admitted = 0  # the last time slice of the residual the window has admitted (slice 0: the canonical frame)
     bar = tqdm(range(cfg.iterations), desc="nerf4d", unit="it", mininterval=2.0)
     for it in bar:
         if it in prune_at and it > 0:
@@ -309,11 +326,16 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
         for g in opt.param_groups:
             g["lr"] = g["base_lr"] * (cfg.lr_final_ratio
                                       + (1 - cfg.lr_final_ratio) * 0.5 * (1 + math.cos(math.pi * frac)))
+        if frac < cfg.deform_start:  # the residual (the last group) waits while the field forms
+            opt.param_groups[-1]["lr"] = 0.0
         if model.spec.geometry == "sdf":
             model.field.beta.fill_(sdf_beta(cfg, frac))
         allowed = None
         if cfg.progressive_until > 0:  # views from the canonical frame's neighbourhood first (docs/pgi.md)
-            allowed = views.times.cpu() <= time_window(cfg, frac, warp.n_views)
+            window = time_window(cfg, frac, warp.n_views)
+            allowed = views.times.cpu() <= window
+            if cfg.progressive_carry:
+                admitted = carry_slices(model, window, admitted)
         vids, pix = sample_rays(fg, bg, cfg, gen, allowed, weights)
         o, d, n, f, rgb, mask = gather_rays(views, vids, pix, near, far)
         if steps is not None:  # [V, 2, 3]
