@@ -5,9 +5,14 @@ stages:
     # synth (subject.kind=synthetic, the default) or extract (subject.kind=extracted, input under data/raw/)
     cmd: smaga prepare --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
+      - src/smaga/runtime.py
       - src/smaga/prepare.py
       - src/smaga/synth
       - src/smaga/extract
+      - src/smaga/scene
       - src/smaga/body
       - src/smaga/io
       - data/raw
@@ -22,6 +27,9 @@ stages:
   nerf4d:
     cmd: smaga nerf4d --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
       - src/smaga/runtime.py
       - src/smaga/nerf4d
       - src/smaga/body
@@ -39,11 +47,21 @@ stages:
   distill:
     cmd: smaga distill --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
+      - src/smaga/runtime.py
       - src/smaga/distill
-      - src/smaga/nerf4d
+      - src/smaga/nerf4d/__init__.py
+      - src/smaga/nerf4d/config.py
+      - src/smaga/nerf4d/field.py
+      - src/smaga/nerf4d/hull.py
+      - src/smaga/nerf4d/model.py
+      - src/smaga/nerf4d/views.py
+      - src/smaga/nerf4d/warp.py
+      - src/smaga/scene
+      - src/smaga/body
       - src/smaga/io
-      - src/smaga/synth/raster.py
-      - src/smaga/synth/clothed.py
       - ${paths.root}/data/prepared/${subject.name}
       - ${paths.root}/models/nerf4d/${subject.name}
     params:
@@ -60,7 +78,13 @@ stages:
   graph:
     cmd: smaga graph --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
+      - src/smaga/runtime.py
+      - src/smaga/paths.py
       - src/smaga/graph
+      - src/smaga/body
       - src/smaga/io
       - ${paths.root}/data/canonical/${subject.name}/gaussians.ply
     params:
@@ -72,11 +96,17 @@ stages:
   train_smad:
     cmd: smaga train-smad --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
       - src/smaga/runtime.py
+      - src/smaga/paths.py
       - src/smaga/smad
-      - src/smaga/graph
-      - src/smaga/body
+      - src/smaga/graph/__init__.py
+      - src/smaga/graph/build.py
+      - src/smaga/graph/io.py
       - src/smaga/render
+      - src/smaga/body
       - src/smaga/io
       - ${paths.root}/data/prepared/${subject.name}
       - ${paths.root}/data/graph/${subject.name}
@@ -95,6 +125,9 @@ stages:
   train_lbs:
     cmd: smaga train-lbs --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
       - src/smaga/runtime.py
       - src/smaga/lbs
       - src/smaga/render
@@ -118,9 +151,12 @@ stages:
     do:
       cmd: smaga evaluate --params params.yaml "evaluate.methods=[${item}]"
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
+        - src/smaga/runtime.py
         - src/smaga/evaluate
-        - src/smaga/synth/raster.py
-        - src/smaga/synth/clothed.py
+        - src/smaga/scene
         - src/smaga/io
         - ${paths.root}/data/prepared/${subject.name}
         - ${paths.root}/data/renders/${subject.name}/${item}
@@ -148,7 +184,12 @@ stages:
   report:
     cmd: smaga report --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
+      - src/smaga/runtime.py
       - src/smaga/report
+      - src/smaga/evaluate/__init__.py
       - src/smaga/evaluate/renders.py
       - src/smaga/io
       - ${paths.root}/data/prepared/${subject.name}

@@ -92,55 +92,30 @@ extract:
 nerf4d:
   skin_k: 4
   skin_sigma: 0.08
-  skin_skirt_inner: 0.0
-  skin_skirt_outer: 0.0
   bbox_margin: 0.45
   hull_resolution: 64
   hull_min_fraction: 0.85
   hull_dilate_px: 2
   hull_mask_threshold: 0.5
-  hull_prune_at: []
-  hull_prune_opacity: 0.02
-  hull_prune_margin: 1
-  hull_prune_times: 16
   plane_res:
   - 32
   - 96
   features: 8
   hidden: 64
-  geometry: density
-  sdf_beta_start: 0.05
-  sdf_beta_end: 0.01
-  w_eikonal: 0.1
-  eikonal_points: 1024
-  eikonal_eps: 0.01
   time_res: 64
   deform_res: 16
-  residual: free
-  motion_taus:
-  - 3.0
-  - 8.0
-  - 20.0
   iterations: 2000
   rays: 1024
   views_per_batch: 16
   samples: 24
-  progressive_until: 0.0
-  progressive_window: 0.1
-  progressive_carry: false
   bg_fraction: 0.2
   heading_balance: 1.0
   heading_bins: 12
-  pixel_jitter: false
   lr: 0.02
   lr_final_ratio: 0.05
-  deform_lr: 1.0
-  deform_start: 0.0
   w_rgb: 1.0
   w_alpha: 1.0
   w_sparsity: 0.002
-  w_distortion: 0.0
-  distortion_start: 0.0
   w_binary: 0.05
   binary_start: 0.3
   w_occlusion: 0.05
@@ -148,9 +123,6 @@ nerf4d:
   w_time_smooth: 0.001
   w_time_l1: 0.05
   w_deform: 10.0
-  deform_body_radius: 0.0
-  deform_release: 0.08
-  w_deform_far: 0.1
   w_deform_tv: 1.0
   w_deform_time: 1.0
   iou_stride: 1
@@ -159,7 +131,6 @@ distill:
   grid_resolution: 128
   time_samples: 32
   threshold: 5.0
-  shell: 0.0
   surface_band: 0.03
   surface_frames: 32
   surface_samples: 48

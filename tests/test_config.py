@@ -1,15 +1,17 @@
-"""Every config composes and validates; typos fail at composition; params.yaml matches conf/."""
+"""Every config composes and validates; typos and bad values fail at composition; params.yaml matches conf/."""
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
 import pytest
 import yaml
 
-from smaga.config import ConfigError, compose, conf_dir, load_params, to_yaml
-from tests.conftest import REPO
+from smaga.config import ConfigError, SmagaConfig, compose, conf_dir, load_params, to_yaml
+from smaga.errors import SmagaError
+from tests.helpers import REPO
 
 
 def _options(group: str) -> list[str]:
@@ -50,6 +52,55 @@ def test_profiles_scale_the_stages():
 def test_bad_overrides_fail_at_composition(override, message):
     with pytest.raises(ConfigError, match=message):
         compose([override])
+
+
+# a bad value of every group with a check() of its own, and the key the one-line error names
+BAD_VALUES = [
+    ("graph.k=0", "graph.k"),
+    ("graph.n_nodes=1", "graph.n_nodes"),
+    ("smad.tau_v=-1", "smad.tau_v"),
+    ("smad.deformer=cnn", "smad.deformer"),
+    ("smad.train.window_end=0", "smad.train.window_start, window_end"),
+    ("smad.model.latent=0", "smad.model.latent"),
+    ("evaluate.mask_mode=everything", "evaluate.mask_mode"),
+    ("lbs.train.iterations=0", "lbs.train.iterations"),
+    ("render.backend=opengl", "render.backend"),
+    ("distill.carve_fraction=0", "distill.carve_fraction"),
+    ("extract.stride=0", "extract.stride"),
+    ("extract.source=kinect", "extract.source"),
+    ("report.anim_fps=0", "report.anim_fps"),
+    ("ablations.row=Z9", "ablations.row"),
+    ("ablations.rows.C1.paper_nodes=0", "ablations.rows.C1.paper_nodes"),
+    ("threads=0", "threads"),
+]
+
+
+@pytest.mark.parametrize("override, key", BAD_VALUES)
+def test_bad_values_fail_at_composition_naming_the_key(override, key):
+    with pytest.raises(ConfigError, match=key) as err:
+        compose([override])
+    assert "\n" not in str(err.value)
+
+
+def _checked_groups() -> list[str]:
+    """The fields of SmagaConfig whose dataclass has a check() (default_factory is the dataclass itself)."""
+    return [f.name for f in dataclasses.fields(SmagaConfig) if callable(getattr(f.default_factory, "check", None))]
+
+
+def test_every_group_check_runs_at_composition(monkeypatch):
+    """validate calls check() of every group whose dataclass has one, those added later included."""
+    groups = _checked_groups()
+    assert {"graph", "smad", "evaluate", "lbs", "render", "distill", "extract", "report", "ablations"} <= set(groups)
+    for group in groups:
+        cls = type(getattr(SmagaConfig(), group))
+
+        def boom(self, group=group):
+            raise SmagaError("boom\nsecond line")
+
+        with monkeypatch.context() as m:
+            m.setattr(cls, "check", boom)
+            with pytest.raises(ConfigError, match=rf"key '{group}': boom$"):
+                compose([])
 
 
 def test_params_yaml_has_not_drifted():

@@ -1,6 +1,8 @@
 """End to end: the whole `dvc repro` under profile=tiny in a temporary copy of the repo.
 
-Every stage that joins dvc.yaml is exercised here, so CI runs the full pipeline on every change.
+Every stage that joins dvc.yaml is exercised here, so CI runs the full pipeline on every change. The tiny
+`dvc repro` is the cost: it runs once per module (`built`), and each test gets a copy of the built repo of
+its own (`tiny_repo`), so the tests run in any order and alone (`pytest tests/test_pipeline.py::<test>`).
 """
 
 from __future__ import annotations
@@ -10,19 +12,27 @@ import os
 import shutil
 import subprocess
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 import yaml
 
-from tests.conftest import REPO, sh_ok, stages_ran
+from tests.helpers import REPO, sh_ok, stages_ran
 
 
+@dataclass(frozen=True)
+class Built:
+    """A git copy of the working tree, params.yaml composed under profile=tiny, after two `dvc repro`."""
+
+    repo: Path
+    env: dict[str, str]
+    first: str  # the log of the first `dvc repro` (every stage)
+    second: str  # the log of the second (nothing to run)
 
 
 @pytest.fixture(scope="module")
-def tiny_repo(tmp_path_factory) -> tuple[Path, dict[str, str]]:
-    """A git copy of the working tree with params.yaml composed under profile=tiny."""
+def built(tmp_path_factory) -> Built:
     dest = tmp_path_factory.mktemp("e2e") / "repo"
     files = subprocess.run(
         ["git", "ls-files", "--cached", "--others", "--exclude-standard"], cwd=REPO, capture_output=True, text=True
@@ -41,27 +51,41 @@ def tiny_repo(tmp_path_factory) -> tuple[Path, dict[str, str]]:
     sh_ok(["git", "init", "-q"], dest, env)
     sh_ok(["git", "-c", "user.name=t", "-c", "user.email=t@t", "add", "-A"], dest, env)
     sh_ok(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "e2e"], dest, env)
-    return dest, env
+    first = sh_ok([sys.executable, "-m", "dvc", "repro"], dest, env)
+    second = sh_ok([sys.executable, "-m", "dvc", "repro"], dest, env)
+    return Built(dest, env, first, second)
 
 
-def test_dvc_repro_tiny_runs_every_stage_then_is_a_no_op(tiny_repo):
-    repo, env = tiny_repo
-    stages = set(yaml.safe_load((repo / "dvc.yaml").read_text())["stages"])
-    first = sh_ok([sys.executable, "-m", "dvc", "repro"], repo, env)
+@pytest.fixture()
+def tiny_repo(built: Built, tmp_path) -> tuple[Path, dict[str, str]]:
+    """A copy of the built repo (outputs, DVC cache and lock, git) for one test to change as it likes."""
+    repo = tmp_path / "repo"
+    shutil.copytree(built.repo, repo, symlinks=True)
+    return repo, built.env
+
+
+def test_dvc_repro_tiny_runs_every_stage_then_is_a_no_op(built):
+    stages = set(yaml.safe_load((built.repo / "dvc.yaml").read_text())["stages"])
     expected = {s for s in stages if s != "evaluate"} | {f"evaluate@{m}" for m in ("smad", "lbs")}
-    assert stages_ran(first) == expected, first[-2000:]
-    prepared = repo / "data" / "prepared" / "skirt_long"
-    assert (repo / "reports" / "index.html").is_file()
+    assert stages_ran(built.first) == expected, built.first[-2000:]
+    prepared = built.repo / "data" / "prepared" / "skirt_long"
+    assert (built.repo / "reports" / "index.html").is_file()
     assert (prepared / "splits.json").is_file() and (prepared / "gt" / "garment_vertices.npy").is_file()
-    second = sh_ok([sys.executable, "-m", "dvc", "repro"], repo, env)
-    assert stages_ran(second) == set(), second[-2000:]
+    assert stages_ran(built.second) == set(), built.second[-2000:]
 
 
-def test_bench_headroom_scores_the_trained_model(tiny_repo):
-    """Runs after the repro above: the tiny model's nodes on their own and on the ground-truth motion."""
+def test_a_copy_of_the_built_repo_is_up_to_date(tiny_repo):
+    """What every test below starts from: the copy's outputs match its dvc.lock (nothing is stale)."""
     repo, env = tiny_repo
-    out = sh_ok([sys.executable, "-m", "smaga.cli", "bench", "headroom", "--epochs", "1", "--threads", "1", "--json",
-                 "--modes", "model,gt,gt_garment@0.5", "profile=tiny", f"paths.root={repo}"], repo, env)
+    status = yaml.safe_load(sh_ok([sys.executable, "-m", "dvc", "status", "dvc.yaml", "--json"], repo, env)) or {}
+    assert status == {}, status
+
+
+def test_experiment_headroom_scores_the_trained_model(tiny_repo):
+    """The tiny model's nodes on their own and on the ground-truth motion."""
+    repo, env = tiny_repo
+    out = sh_ok([sys.executable, "-m", "smaga.cli", "experiment", "headroom", "--epochs", "1", "--threads", "1",
+                 "--json", "--modes", "model,gt,gt_garment@0.5", "profile=tiny", f"paths.root={repo}"], repo, env)
     res = json.JSONDecoder().raw_decode(out[out.index("{"):])[0]
     assert set(res) == {"model", "gt", "gt_garment@0.5", "nodes"}
     assert 0 < res["nodes"]["garment"] < res["nodes"]["total"]
@@ -72,7 +96,8 @@ def test_bench_headroom_scores_the_trained_model(tiny_repo):
         assert all(10 < res[mode][s] < 80 for s in splits), res
     for s in splits:  # the ground truth has no error; halfway to it, half the model's
         assert res["gt"][f"{s}_garment_mm"] == 0 and res["gt"][f"{s}_body_mm"] == 0
-        assert res["gt_garment@0.5"][f"{s}_garment_mm"] == pytest.approx(0.5 * res["model"][f"{s}_garment_mm"], rel=1e-3)
+        half = pytest.approx(0.5 * res["model"][f"{s}_garment_mm"], rel=1e-3)
+        assert res["gt_garment@0.5"][f"{s}_garment_mm"] == half
         assert res["gt_garment@0.5"][f"{s}_body_mm"] == res["model"][f"{s}_body_mm"]
 
 

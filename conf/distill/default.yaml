@@ -2,7 +2,6 @@
 grid_resolution: 128
 time_samples: 32
 threshold: 5.0
-shell: 0.0
 surface_band: 0.03
 surface_frames: 32
 surface_samples: 48

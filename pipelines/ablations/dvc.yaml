@@ -11,15 +11,18 @@ stages:
       wdir: ../..
       cmd: smaga ablate --params params.yaml ablations.row=${key}
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
         - src/smaga/runtime.py
-        - src/smaga/ablations/config.py
+        - src/smaga/paths.py
+        - src/smaga/ablations/__init__.py
         - src/smaga/ablations/rows.py
         - src/smaga/ablations/stage.py
         - src/smaga/graph
         - src/smaga/smad
         - src/smaga/evaluate
-        - src/smaga/synth/raster.py
-        - src/smaga/synth/clothed.py
+        - src/smaga/scene
         - src/smaga/render
         - src/smaga/body
         - src/smaga/io
@@ -42,9 +45,16 @@ stages:
     wdir: ../..
     cmd: smaga ablation-tables --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
+      - src/smaga/runtime.py
+      - src/smaga/paths.py
       - src/smaga/ablations
-      - src/smaga/report/paper.py
+      - src/smaga/report/__init__.py
       - src/smaga/report/media.py
+      - src/smaga/report/paper.py
+      - src/smaga/io
       - ${paths.root}/data/ablations/${subject.name}
     params:
       - ablations

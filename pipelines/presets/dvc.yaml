@@ -12,9 +12,14 @@ stages:
       wdir: ../..
       cmd: smaga prepare --params params.yaml --preset ${key}
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
+        - src/smaga/runtime.py
         - src/smaga/prepare.py
         - src/smaga/synth
         - src/smaga/extract
+        - src/smaga/scene
         - src/smaga/body
         - src/smaga/io
         - data/raw
@@ -32,6 +37,9 @@ stages:
       wdir: ../..
       cmd: smaga nerf4d --params params.yaml --preset ${key}
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
         - src/smaga/runtime.py
         - src/smaga/nerf4d
         - src/smaga/body
@@ -52,11 +60,21 @@ stages:
       wdir: ../..
       cmd: smaga distill --params params.yaml --preset ${key}
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
+        - src/smaga/runtime.py
         - src/smaga/distill
-        - src/smaga/nerf4d
+        - src/smaga/nerf4d/__init__.py
+        - src/smaga/nerf4d/config.py
+        - src/smaga/nerf4d/field.py
+        - src/smaga/nerf4d/hull.py
+        - src/smaga/nerf4d/model.py
+        - src/smaga/nerf4d/views.py
+        - src/smaga/nerf4d/warp.py
+        - src/smaga/scene
+        - src/smaga/body
         - src/smaga/io
-        - src/smaga/synth/raster.py
-        - src/smaga/synth/clothed.py
         - ${paths.root}/data/prepared/${key}
         - ${paths.root}/models/nerf4d/${key}
       params:
@@ -76,7 +94,13 @@ stages:
       wdir: ../..
       cmd: smaga graph --params params.yaml --preset ${key}
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
+        - src/smaga/runtime.py
+        - src/smaga/paths.py
         - src/smaga/graph
+        - src/smaga/body
         - src/smaga/io
         - ${paths.root}/data/canonical/${key}/gaussians.ply
       params:
@@ -91,11 +115,17 @@ stages:
       wdir: ../..
       cmd: smaga train-smad --params params.yaml --preset ${key}
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
         - src/smaga/runtime.py
+        - src/smaga/paths.py
         - src/smaga/smad
-        - src/smaga/graph
-        - src/smaga/body
+        - src/smaga/graph/__init__.py
+        - src/smaga/graph/build.py
+        - src/smaga/graph/io.py
         - src/smaga/render
+        - src/smaga/body
         - src/smaga/io
         - ${paths.root}/data/prepared/${key}
         - ${paths.root}/data/graph/${key}
@@ -117,6 +147,9 @@ stages:
       wdir: ../..
       cmd: smaga train-lbs --params params.yaml --preset ${key}
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
         - src/smaga/runtime.py
         - src/smaga/lbs
         - src/smaga/render
@@ -142,9 +175,12 @@ stages:
       wdir: ../..
       cmd: smaga evaluate --params params.yaml --preset ${key}
       deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
+        - src/smaga/runtime.py
         - src/smaga/evaluate
-        - src/smaga/synth/raster.py
-        - src/smaga/synth/clothed.py
+        - src/smaga/scene
         - src/smaga/io
         - ${paths.root}/data/prepared/${key}
         - ${paths.root}/data/renders/${key}
@@ -168,7 +204,12 @@ stages:
     wdir: ../..
     cmd: smaga preset-tables --params params.yaml
     deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
+      - src/smaga/runtime.py
       - src/smaga/presets
+      - src/smaga/io
       - ${paths.root}/data/canonical
       - ${paths.root}/models/nerf4d
       - ${paths.root}/models/${smad.method}

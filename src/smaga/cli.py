@@ -5,52 +5,29 @@ Two ways to get a config:
   smaga synth --params params.yaml [key=value]    run from a composed params file (what dvc.yaml does, so
                                                   `dvc exp run -S ...` edits reach the stage)
   smaga synth --params params.yaml --preset dress the same on a preset of `presets.subjects` (make presets)
+
+The stage verbs live in smaga.stages; the tools below parse their own arguments:
+  smaga bench render [--json]                     the renderer's benchmark
+  smaga experiment [NAME [args]]                  the research probes (no NAME: the list)
+  smaga results [--check]                         the README's results table from the committed metrics
 """
 
 from __future__ import annotations
 
-import importlib
 import sys
-import time
-from typing import Callable
 
-from smaga.config import SmagaConfig, compose, conf_dir, load_params, to_yaml, validate
+from smaga.config import compose, conf_dir, load_params, to_yaml, validate
 from smaga.errors import SmagaError
-from smaga.runtime import configure_torch
+from smaga.stages import STAGES, resolve, run_stage
 
-# verb -> "module:function" taking a SmagaConfig; imported only when the verb runs.
-STAGES: dict[str, str] = {
-    "prepare": "smaga.prepare:run",  # synth or extract, by subject.kind (the first DVC stage)
-    "synth": "smaga.synth.stage:run",
-    "extract": "smaga.extract.stage:run",
-    "evaluate": "smaga.evaluate.stage:run",
-    "report": "smaga.report.stage:run",
-    "nerf4d": "smaga.nerf4d.stage:run",
-    "distill": "smaga.distill.stage:run",
-    "train-lbs": "smaga.lbs.stage:run",
-    "graph": "smaga.graph.stage:run",
-    "train-smad": "smaga.smad.stage:run",
-    "ablate": "smaga.ablations.stage:run",
-    "ablation-tables": "smaga.ablations.tables:run",
-    "preset-tables": "smaga.presets.tables:run",
-}
+__all__ = ["STAGES", "TOOLS", "main", "run_stage"]  # run_stage, STAGES: re-exported for the tests' use
+
 # verbs with their own argparse front end (not config driven)
 TOOLS: dict[str, str] = {
-    "bench": "smaga.bench.cli:main",
+    "bench": "smaga.bench.cli:main",  # benchmarks of the renderer
+    "experiment": "smaga.experiments.cli:main",  # research probes, each with its own config (`smaga experiment`)
+    "results": "smaga.results:main",  # the README's results table from the committed metrics
 }
-
-
-def _resolve(target: str) -> Callable:
-    module, func = target.split(":")
-    return getattr(importlib.import_module(module), func)
-
-
-def run_stage(verb: str, cfg: SmagaConfig) -> None:
-    """Run one stage on a validated config (also the entry point the tests use)."""
-    configure_torch(cfg.threads, cfg.device)
-    start = time.perf_counter()
-    _resolve(STAGES[verb])(cfg)
-    print(f"smaga {verb}: done in {time.perf_counter() - start:.1f} s", file=sys.stderr)
 
 
 def _hydra_stage(verb: str, args: list[str]) -> None:
@@ -91,7 +68,7 @@ def main(argv: list[str] | None = None) -> None:
         if verb == "params":
             sys.stdout.write(to_yaml(compose(args)))
         elif verb in TOOLS:
-            _resolve(TOOLS[verb])(args)
+            resolve(TOOLS[verb])(args)
         elif verb not in STAGES:
             raise SmagaError(f"unknown verb '{verb}'; known: {', '.join(['params', *STAGES, *TOOLS])}")
         elif "--params" in args:

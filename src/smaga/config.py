@@ -6,7 +6,7 @@ point then merges the result into `SmagaConfig`, so an unknown key or a wrong ty
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -73,7 +73,9 @@ def conf_dir() -> Path:
 def validate(cfg: DictConfig | dict[str, Any], source: str = "config") -> SmagaConfig:
     """Merge a composed config into the schema and return the typed object.
 
-    Raises ConfigError naming the offending key when a key is unknown, a type is wrong or a value is missing.
+    Raises ConfigError naming the offending key when a key is unknown, a type is wrong or a value is missing,
+    and when a stage config's own `check()` rejects a value (every group whose dataclass has one), so a bad
+    value fails at composition rather than minutes into a stage.
     """
     raw = OmegaConf.create(cfg) if isinstance(cfg, dict) else cfg
     raw = OmegaConf.masked_copy(raw, [k for k in raw.keys() if k != "hydra"]) if "hydra" in raw else raw
@@ -85,11 +87,29 @@ def validate(cfg: DictConfig | dict[str, Any], source: str = "config") -> SmagaC
         msg = str(err).splitlines()[0]
         raise ConfigError(f"{source}: key '{key}': {msg}") from None
     assert isinstance(obj, SmagaConfig)
+    check_groups(obj, source)
     for key, preset in obj.presets.subjects.items():  # the name is the folder every stage writes under
         if preset.name != key:
             raise ConfigError(f"{source}: key 'presets.subjects.{key}': subject name '{preset.name}' differs from"
                               f" its preset key '{key}'")
     return obj
+
+
+def check_groups(cfg: SmagaConfig, source: str = "config") -> None:
+    """Run `check()` of every group of cfg whose dataclass has one; ConfigError (one line, naming the key)."""
+    if cfg.threads < 1:
+        raise ConfigError(f"{source}: key 'threads': {cfg.threads} < 1")
+    for f in fields(cfg):
+        check = getattr(getattr(cfg, f.name), "check", None)
+        if not callable(check):
+            continue
+        try:
+            check()
+        except SmagaError as err:
+            msg = str(err).splitlines()[0] if str(err) else type(err).__name__
+            # the stages' checks name their key ("smad.tau_v: -1 < 0"); name the group where one does not
+            named = msg.startswith(f"{f.name}.") or f"'{f.name}." in msg or f" {f.name}." in msg
+            raise ConfigError(f"{source}: {msg}" if named else f"{source}: key '{f.name}': {msg}") from None
 
 
 def to_yaml(cfg: SmagaConfig) -> str:

@@ -10,7 +10,7 @@ import pytest
 
 from smaga.config import SmagaConfig, compose
 from smaga.io.ply import GaussianPly, write_ply
-from tests.smad.test_train import ball_gaussians
+from tests.helpers.smad_scene import ball_gaussians
 
 # the ball has no garment or skeleton worth ablating: these rows measure nothing, they exercise the code path
 TINY = ["profile=tiny", "subject.name=ball", "evaluate.lpips=off"]

@@ -16,7 +16,7 @@ import pytest
 import yaml
 
 from tests.ablations.conftest import TINY, populate
-from tests.conftest import REPO, sh_ok, stages_ran
+from tests.helpers import REPO, sh_ok, stages_ran
 
 ROWS = ("A4", "C0")
 

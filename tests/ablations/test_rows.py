@@ -11,7 +11,7 @@ from omegaconf import OmegaConf
 from smaga.ablations.rows import FULL_ROW, all_rows, budgeted, method_name, row_config, row_nodes
 from smaga.config import compose
 from smaga.errors import SmagaError
-from tests.conftest import REPO
+from tests.helpers import REPO
 
 BASE = compose([])
 ROWS = all_rows(BASE)

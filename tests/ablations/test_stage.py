@@ -7,7 +7,7 @@ import json
 import pytest
 
 from smaga.ablations.stage import row_metrics, workspace
-from smaga.cli import run_stage
+from smaga.stages import run_stage
 from smaga.errors import SmagaError
 from tests.ablations.conftest import tiny_cfg
 

@@ -14,7 +14,7 @@ import pytest
 
 from smaga.ablations.rows import all_rows, method_name
 from smaga.ablations.stage import row_metrics, workspace
-from smaga.cli import run_stage
+from smaga.stages import run_stage
 from smaga.errors import SmagaError
 from smaga.report import paper
 from tests.ablations.conftest import tiny_cfg

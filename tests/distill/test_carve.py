@@ -8,9 +8,7 @@ from smaga.distill.carve import Votes, carve_votes, carved, interior, segment_sa
 from smaga.distill.depth import RayDepths
 from smaga.errors import SmagaError
 from smaga.io.subject import Camera
-from smaga.nerf4d.hull import Grid
-from smaga.nerf4d.model import FieldSpec, NeRF4D
-from smaga.nerf4d.train import Views, pixel_dirs
+from smaga.nerf4d import FieldSpec, Grid, NeRF4D, Views, pixel_dirs
 
 SIZE, PLANE, MARGIN = 8, 1.0, 0.1  # pixels; the plane's camera depth; metres
 

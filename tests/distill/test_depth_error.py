@@ -8,8 +8,8 @@ from smaga.distill.depth import RayDepths
 from smaga.distill.depth_error import depth_metrics, signed_depth_errors
 from smaga.errors import SmagaError
 from smaga.io.subject import Camera
-from smaga.nerf4d.train import Views, pixel_dirs
-from smaga.synth.clothed import ClothedScene
+from smaga.nerf4d import Views, pixel_dirs
+from smaga.scene import ClothedScene
 
 SIZE, Z = 8, 2.0  # pixels; the ground-truth square's camera depth (metres)
 

@@ -6,12 +6,11 @@ from smaga.distill.grid import (
     cluster_means,
     frame_samples,
     knn_scale,
-    threshold_shell,
     time_averaged_density,
     voxel_clusters,
 )
 from smaga.errors import SmagaError
-from smaga.nerf4d.model import FieldSpec, NeRF4D
+from smaga.nerf4d import FieldSpec, NeRF4D
 
 
 def _model(n_times=6):
@@ -40,27 +39,6 @@ def test_frame_samples():
     assert frame_samples(10, 0).tolist() == list(range(10))
     assert frame_samples(10, 3).tolist() == [0, 4, 9]  # numpy rounds 4.5 to even
     assert frame_samples(4, 9).tolist() == [0, 1, 2, 3]
-
-
-def _shell_oracle(solid, k):
-    """Keep solid voxels whose distance to the nearest non-solid voxel centre (outside the grid counts) is <= k."""
-    padded = np.pad(solid, 1)
-    empty = np.argwhere(~padded)
-    keep = np.zeros_like(solid)
-    for ijk in np.argwhere(solid):
-        d = np.sqrt(((empty - (ijk + 1)) ** 2).sum(1)).min()
-        keep[tuple(ijk)] = d <= k
-    return keep
-
-
-def test_threshold_shell_matches_a_brute_force_oracle():
-    g = np.stack(np.meshgrid(*[np.arange(12)] * 3, indexing="ij"), -1)
-    density = 100.0 * np.exp(-((g - 5.5) ** 2).sum(-1) / 20.0)
-    for shell in (0.0, 1.0, 2.5):
-        got = threshold_shell(density, 30.0, shell)
-        ref = density > 30.0 if shell <= 0 else _shell_oracle(density > 30.0, max(shell, 1.0))
-        assert np.array_equal(got, ref)
-    assert threshold_shell(density, 30.0, 1.0).sum() < (density > 30.0).sum()  # the core is gone
 
 
 def test_voxel_clusters_match_a_brute_force_grouping():

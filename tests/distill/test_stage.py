@@ -5,14 +5,18 @@ import math
 
 import numpy as np
 import pytest
+import torch
 
-from smaga.cli import run_stage
 from smaga.config import compose
+from smaga.distill import warp_of
+from smaga.distill.silhouette import silhouette_consistent
 from smaga.errors import SmagaError
 from smaga.io.ply import read_ply
 from smaga.io.subject import PreparedSubject
-from smaga.nerf4d.model import load_checkpoint
-from tests.nerf4d.ball import RADIUS, ball_centre, make_spinning_ball
+from smaga.nerf4d import heading_weights, load_checkpoint, load_views, view_headings
+from smaga.nerf4d.hull import project
+from smaga.stages import run_stage
+from tests.helpers.spinning_ball import RADIUS, ball_centre, make_spinning_ball
 
 
 @pytest.fixture(scope="module")
@@ -75,23 +79,13 @@ def test_distill_without_nerf4d_names_the_checkpoint(tmp_path):
                                            ("distill.hidden_fraction=1.5", "hidden_fraction"),
                                            ("distill.silhouette_balance=-1", "silhouette_balance"),
                                            ("distill.silhouette_bins=0", "silhouette_bins")])
-def test_distill_rejects_a_bad_carving_share_before_any_work(tmp_path, override, key):
-    make_spinning_ball(tmp_path, size=24, frames_per_seq=3)
-    cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", override])
-    # checked before the (absent) checkpoint is read
+def test_a_bad_carving_share_fails_at_composition(override, key):
+    # smaga.config.validate runs DistillConfig.check: a bad share never reaches a stage
     with pytest.raises(SmagaError, match=f"distill.{key}: "):
-        run_stage("distill", cfg)
-    assert not (tmp_path / "data" / "canonical").exists()
+        compose(["profile=tiny", override])
 
 
 def test_silhouette_test_keeps_the_ball_and_drops_points_beside_it(pgi_run):
-    import torch
-
-    from smaga.distill.depth import warp_of
-    from smaga.distill.silhouette import silhouette_consistent
-    from smaga.nerf4d.model import load_checkpoint
-    from smaga.nerf4d.train import load_views
-
     root, subject, _ = pgi_run
     _, _, _, meta = load_checkpoint(root / "models" / "nerf4d" / "ball" / "checkpoint.pt")
     warp = warp_of(PreparedSubject(subject), meta)
@@ -111,14 +105,6 @@ def test_silhouette_test_keeps_the_ball_and_drops_points_beside_it(pgi_run):
 
 
 def test_silhouette_votes_are_the_views_heading_weights(pgi_run):
-    import torch
-
-    from smaga.distill.depth import warp_of
-    from smaga.distill.silhouette import silhouette_consistent
-    from smaga.nerf4d.hull import project
-    from smaga.nerf4d.model import load_checkpoint
-    from smaga.nerf4d.train import heading_weights, load_views, view_headings
-
     root, subject, _ = pgi_run
     _, _, _, meta = load_checkpoint(root / "models" / "nerf4d" / "ball" / "checkpoint.pt")
     warp = warp_of(PreparedSubject(subject), meta)
@@ -163,20 +149,10 @@ def test_distill_drops_voxels_outside_the_silhouettes(pgi_run, tmp_path):
     assert strict["surviving_voxels"] + strict["outside_voxels"] == off["surviving_voxels"]
 
 
-def test_sdf_geometry_fits_the_ball_with_an_annealed_beta(tmp_path):
-    """nerf4d.geometry=sdf end to end: the silhouettes fit, beta ends at sdf_beta_end, and the zero level set
-    (thresholded at the surface density 1 / (2 beta)) distils onto the ball's surface."""
-    subject = make_spinning_ball(tmp_path)
-    cfg = compose([f"paths.root={tmp_path}", "subject.name=ball", "profile=tiny", "nerf4d.geometry=sdf",
-                   "nerf4d.w_occlusion=0", "nerf4d.w_sparsity=0", "nerf4d.w_binary=0", "nerf4d.sdf_beta_end=0.02",
-                   "distill.threshold=25", "distill.shell=0.03"])
-    run_stage("nerf4d", cfg)
-    out = tmp_path / "models" / "nerf4d" / "ball"
-    m = json.loads((out / "metrics.json").read_text())
-    assert m["silhouette_iou_mean"] > 0.8 and m["final_losses"]["eikonal"] > 0
-    model = load_checkpoint(out / "checkpoint.pt")[0]
-    assert model.spec.geometry == "sdf" and float(model.field.beta) == pytest.approx(0.02)
-    run_stage("distill", cfg)
-    g = read_ply(tmp_path / "data" / "canonical" / "ball" / "gaussians.ply")
-    r = np.linalg.norm(g.means - ball_centre(subject), axis=1)
-    assert len(g.means) >= 50 and np.median(np.abs(r - RADIUS)) < 0.05
+def test_a_checkpoint_with_the_retired_skirt_weights_is_refused(ball_subject):
+    """Checkpoints up to commit 0429a94 record `skin_skirt`: at [0, 0] (off) they load, with it on they cannot."""
+    subject = PreparedSubject(ball_subject)
+    meta = {"frames": [0, 1], "skin_k": 4, "skin_sigma": 0.08}
+    assert warp_of(subject, meta).n_views == warp_of(subject, meta | {"skin_skirt": [0.0, 0.0]}).n_views == 2
+    with pytest.raises(SmagaError, match=r"skirt-aware weights \(skin_skirt 0.08, 0.14\), an option retired"):
+        warp_of(subject, meta | {"skin_skirt": [0.08, 0.14]})

@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from smaga.cli import run_stage
+from smaga.stages import run_stage
 from smaga.errors import SmagaError
-from tests.evaluate.workspace import STANDARD, config, exact, make_workspace
+from tests.helpers.eval_workspace import STANDARD, config, exact, make_workspace
 
 
 @pytest.fixture(scope="module")

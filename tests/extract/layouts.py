@@ -11,7 +11,7 @@ from scipy.spatial.transform import Rotation
 from smaga.extract.smpl import SMPL_PARENTS
 from smaga.io.images import write_image
 from smaga.io.subject import Camera
-from tests.conftest import look_at_camera, render_ball
+from tests.helpers import look_at_camera, render_ball
 
 RADIUS = 0.25
 

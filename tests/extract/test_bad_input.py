@@ -11,7 +11,7 @@ from smaga.extract.config import MaskConfig
 from smaga.extract.masking import clean
 from smaga.extract.stage import run
 from smaga.io.images import write_image
-from tests.conftest import REPO
+from tests.helpers import REPO
 from tests.extract.test_datasets import write_people_snapshot
 from tests.extract.test_video_images import prepared_pose_file
 

@@ -6,7 +6,7 @@ import pytest
 from smaga.extract.crop import crop_camera, crop_image, subject_box
 from smaga.extract.config import ExtractConfig
 from smaga.io.images import write_image
-from tests.conftest import look_at_camera, render_ball
+from tests.helpers import look_at_camera, render_ball
 from tests.extract.helpers import extract, iou, project
 from tests.extract.layouts import RADIUS, ball_centres
 

@@ -10,7 +10,7 @@ from smaga.body.rotations import matrix_to_quat
 from smaga.errors import SmagaError
 from smaga.graph.build import Gaussians, adjacency_weights, build_graph, knn_edges, merge_gaussians, voxel_assign
 from smaga.graph.io import load_graph, save_graph
-from tests.smad.synthetic import skirt_gaussians
+from tests.helpers.smad_scene import skirt_gaussians
 
 
 def _oracle_edges(x: np.ndarray, k: int, symmetric: bool) -> set[tuple[int, int]]:

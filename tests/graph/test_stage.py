@@ -7,12 +7,12 @@ import json
 import numpy as np
 import pytest
 
-from smaga.cli import run_stage
+from smaga.stages import run_stage
 from smaga.config import compose
 from smaga.errors import SmagaError
 from smaga.graph.io import graph_path, load_graph
 from smaga.io.ply import GaussianPly, write_ply
-from tests.smad.synthetic import skirt_gaussians
+from tests.helpers.smad_scene import skirt_gaussians
 
 
 def test_graph_stage_reads_ply_and_writes_graph(tmp_path):

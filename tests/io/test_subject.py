@@ -7,7 +7,7 @@ import pytest
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
 from smaga.io.subject import PreparedSubject, SubjectWriter
-from tests.conftest import render_ball
+from tests.helpers import render_ball
 
 
 def test_ball_subject_reads_back(ball_subject):

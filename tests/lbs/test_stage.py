@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from smaga.cli import run_stage
+from smaga.stages import run_stage
 from smaga.config import compose
 from smaga.errors import SmagaError
 from smaga.io.images import read_image

@@ -2,7 +2,7 @@ import numpy as np
 import torch
 
 from smaga.nerf4d.hull import Grid, carve, depth_ranges, dilate_masks, project
-from tests.conftest import look_at_camera, render_ball
+from tests.helpers import look_at_camera, render_ball
 
 CENTRE = np.array([0.0, 0.0, 1.0])
 R = 0.3

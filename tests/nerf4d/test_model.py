@@ -1,30 +1,15 @@
+"""The 4D NeRF's rendering and its checkpoint: the termination depths against a closed form, and a checkpoint of
+an older commit loaded when it used none of the options retired after commit 0429a94."""
+
 import math
 
 import numpy as np
 import pytest
 import torch
 
-from smaga.nerf4d.hull import Grid
-from smaga.nerf4d.model import FieldSpec, NeRF4D, distortion, render_rays
-
-
-def test_distortion_matches_the_pairwise_sum():
-    g = torch.Generator().manual_seed(0)
-    w = torch.rand(5, 12, generator=g) / 6
-    width = torch.rand(5, 12, generator=g) * 0.05 + 0.01
-    mid = torch.cumsum(width, -1) - width / 2
-    pair = (w[:, :, None] * w[:, None, :] * (mid[:, :, None] - mid[:, None, :]).abs()).sum((1, 2))
-    torch.testing.assert_close(distortion(w, mid, width), pair + (w * w * width).sum(-1) / 3)
-
-
-def test_distortion_prefers_one_surface():
-    mid = torch.linspace(0.0, 1.0, 20)
-    width = torch.full((20,), 0.05)
-    one = torch.zeros(20)
-    one[10] = 1.0
-    two = torch.zeros(20)
-    two[[3, 16]] = 0.5  # the same alpha split between two surfaces
-    assert float(distortion(one, mid, width)) < float(distortion(two, mid, width))
+from smaga.errors import SmagaError
+from smaga.nerf4d import CHECKPOINT, Grid, load_checkpoint
+from smaga.nerf4d.model import FieldSpec, NeRF4D, render_rays, save_checkpoint
 
 
 class _IdentityWarp:
@@ -51,3 +36,33 @@ def test_front_depth_is_the_alpha_quantile_of_a_slab(q):
     assert abs(float(out["front_depth"]) - expect) < 2 * step
     median = A - math.log(1 - 0.5 * alpha) / SIGMA
     assert abs(float(out["depth"]) - median) < 2 * step
+
+
+def _saved(path, spec_extra: dict) -> NeRF4D:
+    """A checkpoint whose spec carries extra (former) keys, as `save_checkpoint` wrote them up to 0429a94."""
+    torch.manual_seed(0)
+    model = NeRF4D(FieldSpec([4, 8], 2, 4, 4, 4), np.array([-1.0, -1, 0]), np.array([1.0, 1, 2]), 5)
+    grid = Grid(lo=np.zeros(3), voxel=0.1, shape=(2, 2, 2))
+    save_checkpoint(path, model, grid, torch.ones(2, 2, 2, dtype=torch.bool), {"frames": [0]})
+    doc = torch.load(path, weights_only=True)
+    doc["spec"] |= spec_extra
+    torch.save(doc, path)
+    return model
+
+
+def test_a_checkpoint_round_trips(tmp_path):
+    model = _saved(tmp_path / CHECKPOINT, {})
+    loaded, grid, occ, meta = load_checkpoint(tmp_path / CHECKPOINT)
+    assert loaded.spec == model.spec and grid.shape == (2, 2, 2) and bool(occ.all()) and meta == {"frames": [0]}
+    for (name, a), b in zip(model.state_dict().items(), loaded.state_dict().values()):
+        assert torch.equal(a, b), name
+
+
+def test_an_older_checkpoint_loads_unless_it_used_a_retired_option(tmp_path):
+    path = tmp_path / CHECKPOINT
+    _saved(path, {"geometry": "density", "residual": "free", "motion_taus": []})
+    assert load_checkpoint(path)[0].spec == FieldSpec([4, 8], 2, 4, 4, 4)
+    for key, value in (("geometry", "sdf"), ("residual", "across_view"), ("motion_taus", [3.0])):
+        _saved(path, {key: value})
+        with pytest.raises(SmagaError, match=f"trained with {key}=.*retired after commit 0429a94"):
+            load_checkpoint(path)

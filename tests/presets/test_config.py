@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from smaga.config import ConfigError, compose, load_params
-from tests.conftest import REPO
+from tests.helpers import REPO
 
 
 def test_every_preset_is_its_subject_config_composed_whole():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from tests.conftest import REPO
+from tests.helpers import REPO
 
 MAIN = yaml.safe_load((REPO / "dvc.yaml").read_text())["stages"]
 PRESETS = yaml.safe_load((REPO / "pipelines" / "presets" / "dvc.yaml").read_text())["stages"]

@@ -11,7 +11,7 @@ import pytest
 from smaga.config import compose
 from smaga.errors import SmagaError
 from smaga.presets import tables
-from tests.conftest import chromium
+from tests.helpers import chromium
 
 
 def _write(path: Path, doc: dict) -> None:

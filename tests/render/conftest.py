@@ -8,7 +8,7 @@ import torch
 from smaga.bench.scenes import avatar_scene, front_camera
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def cpp_ext():
     """The compiled extension; a build failure fails the tests that need it (it is never skipped)."""
     from smaga.render._backend import load_cpp

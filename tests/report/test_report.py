@@ -6,10 +6,10 @@ import shutil
 import numpy as np
 import pytest
 
-from smaga.cli import run_stage
+from smaga.stages import run_stage
 from smaga.errors import SmagaError
-from tests.conftest import CHROMIUM, chromium
-from tests.evaluate.workspace import STANDARD, config, make_workspace
+from tests.helpers import CHROMIUM, chromium
+from tests.helpers.eval_workspace import STANDARD, config, make_workspace
 
 # scheme-relative too; `:` is not in the base64 alphabet, so inlined images cannot match by chance
 EXTERNAL = re.compile(r"(?:https?|ftp|wss?)://|(?:src|href)\s*=\s*[\"']?//", re.I)

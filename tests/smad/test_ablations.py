@@ -10,8 +10,7 @@ import torch
 from smaga.errors import SmagaError
 from smaga.smad.losses import regularisers, total_loss
 from smaga.smad.rollout import rollout
-from smaga.smad.simulator import check_config
-from tests.smad.synthetic import make_sim, randomise_outputs, small_config, spin_driving
+from tests.helpers.smad_scene import make_sim, randomise_outputs, small_config, spin_driving
 
 DRV = spin_driving(10)
 
@@ -157,4 +156,4 @@ def test_same_seed_same_model_other_seed_differs():
 ])
 def test_contradictory_options_raise(bad, match):
     with pytest.raises(SmagaError, match=match):
-        check_config(small_config(**bad))
+        small_config(**bad).check()

@@ -14,7 +14,7 @@ from smaga.smad.graph_network import GraphNetwork
 from smaga.smad.losses import iso_loss
 from smaga.smad.rollout import rollout, rollout_sequence
 from smaga.smad.simulator import soft_cap
-from tests.smad.synthetic import PARENTS, REST_JOINTS, make_sim, randomise_outputs, small_config, spin_driving
+from tests.helpers.smad_scene import PARENTS, REST_JOINTS, make_sim, randomise_outputs, small_config, spin_driving
 
 
 def test_untrained_core_outputs_zero():

@@ -9,27 +9,15 @@ import numpy as np
 import pytest
 import torch
 
-from smaga.cli import run_stage
+from smaga.stages import run_stage
 from smaga.config import compose
-from smaga.graph.build import Gaussians, build_graph
+from smaga.graph.build import build_graph
 from smaga.graph.io import graph_path, save_graph
 from smaga.io.subject import PreparedSubject
 from smaga.smad.data import build_model
-from smaga.smad.simulator import SH_C0
-from smaga.smad.stage import train_clips
+from smaga.smad.train import train_clips
 from smaga.smad.train import Trainer, fit, window_length
-
-
-def ball_gaussians(n: int = 200) -> Gaussians:
-    """Gaussians on the ball of `make_ball_subject` at its first frame (centre (0, 0, 1.1), radius 0.25)."""
-    rng = np.random.default_rng(0)
-    d = rng.normal(size=(n, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    stripe = np.floor((d[:, 2] + 1) * 3) % 2
-    rgb = np.where(stripe[:, None] > 0, [0.9, 0.3, 0.2], [0.2, 0.4, 0.9])
-    return Gaussians(means=np.array([0, 0, 1.1]) + 0.25 * d, colours_dc=((rgb - 0.5) / SH_C0).astype(np.float32),
-                     opacity_logit=np.full(n, 2.0, np.float32), log_scales=np.full((n, 3), np.log(0.04), np.float32),
-                     quats=np.tile(np.array([1.0, 0, 0, 0], np.float32), (n, 1)))
+from tests.helpers.smad_scene import ball_gaussians
 
 
 @pytest.fixture()

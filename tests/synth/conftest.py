@@ -143,6 +143,6 @@ def true_depth(body: Body, garment_vertices: np.ndarray) -> np.ndarray:
     return np.stack(out)
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="package")
 def spin_body() -> Body:
     return make_body()

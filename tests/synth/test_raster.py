@@ -5,14 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import smaga.synth.raster as raster
+import smaga.scene.raster as raster
 from smaga.errors import SmagaError
 from smaga.io.images import read_image
 from smaga.io.subject import Camera
+from smaga.scene import (Mesh, Texture, concat_meshes, linear_to_srgb, rasterize, render_mesh, render_meshes,
+                         srgb_to_linear)
 from smaga.synth.cameras import orbit_cameras
 from smaga.synth.contact_sheet import write_contact_sheet
-from smaga.synth.raster import Mesh, concat_meshes, rasterize, render_mesh, render_meshes
-from smaga.synth.texture import Texture, linear_to_srgb, srgb_to_linear
 
 TOL = 1e-7  # oracle pixels this close (in barycentric units) to an edge, or depth ties, are ambiguous
 

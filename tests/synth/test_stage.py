@@ -15,7 +15,7 @@ from smaga.config import compose
 from smaga.io.subject import PreparedSubject
 from smaga.synth.garment import make_garment
 from smaga.synth.sequences import ClipPlan, simulate_sequence
-from tests.conftest import REPO
+from tests.helpers import REPO
 
 PRESETS = sorted(p.stem for p in (REPO / "conf" / "subject").glob("*.yaml") if p.stem != "custom")
 LOOSE = [p for p in PRESETS if p != "tight"]

@@ -14,6 +14,8 @@ from typing import Any, Dict, Optional
 
 from omegaconf import MISSING
 
+from smaga.errors import SmagaError
+
 
 @dataclass
 class RowConfig:
@@ -44,3 +46,19 @@ class AblationsConfig:
     row: str = ""  # the row `smaga ablate` runs (ablations.row=A0); the tables stage reads every row
     budget: BudgetConfig = field(default_factory=BudgetConfig)  # applied to every row, before the row itself
     split: str = "test_pose"  # split of tables A, B, C (the paper's ablation numbers are its test numbers)
+
+    def check(self) -> None:
+        """Raise SmagaError naming the key: a row name that cannot become a folder and a DVC stage, a row to run
+        that is not a row, a paper node count below one. The rows' smad overrides are validated with the rest
+        of each row's config (smaga.ablations.rows.row_config)."""
+        for name, row in self.rows.items():
+            # the name becomes a folder, a DVC stage (ablate@<name>) and a Hydra override value
+            if not name.replace("_", "").isalnum():
+                raise SmagaError(f"ablations.rows.{name}: a row name may hold only letters, digits and '_'")
+            if row.paper_nodes is not None and row.paper_nodes < 1:
+                raise SmagaError(f"ablations.rows.{name}.paper_nodes: {row.paper_nodes} must be >= 1")
+        if self.row and self.row not in self.rows:
+            known = ", ".join(self.rows) or "none"
+            raise SmagaError(f"ablations.row: '{self.row}' is not a row of ablations.rows (known: {known})")
+        if not self.split:
+            raise SmagaError("ablations.split: empty; name the split of tables A, B and C, e.g. test_pose")

@@ -41,7 +41,7 @@ def psnr_figure(table: pd.DataFrame, name: str) -> str:
     matplotlib.use("Agg")  # built headless; never pick a GUI backend from the environment
     import matplotlib.pyplot as plt
 
-    from smaga.report.media import figure_uri
+    from smaga.report import figure_uri
 
     fig, ax = plt.subplots(figsize=(6.4, 2.8))
     if name == "extrapolation":

@@ -74,20 +74,14 @@ def row_overrides(cfg: SmagaConfig, name: str, full_nodes: int | None = None) ->
 def row_config(cfg: SmagaConfig, name: str, base: SmagaConfig | None = None) -> SmagaConfig:
     """The budgeted base config with row `name` merged in; SmagaError naming `ablations.rows.<name>` on a bad row.
 
-    A misspelled or mistyped key inside the row, or switches that contradict each other, fail here.
+    A misspelled or mistyped key inside the row, or switches that contradict each other, fail here (validate
+    runs every stage config's own checks, SmadConfig.check among them).
     base: budgeted(cfg), when the caller already has it (all_rows builds it once for every row).
     """
-    from smaga.smad.simulator import check_config
-
     base = budgeted(cfg) if base is None else base
     over = row_overrides(cfg, name, base.graph.n_nodes)
     merged = OmegaConf.merge(_plain(base), over, {"ablations": {"row": name}})
-    out = validate(merged, source=f"ablations.rows.{name}")
-    try:
-        check_config(out.smad)
-    except SmagaError as err:
-        raise SmagaError(f"ablations.rows.{name}: {err}") from None
-    return out
+    return validate(merged, source=f"ablations.rows.{name}")
 
 
 def all_rows(cfg: SmagaConfig) -> dict[str, SmagaConfig]:

@@ -29,6 +29,7 @@ from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
 from smaga.paths import PathsConfig
+from smaga.stages import run_stage
 
 ROW_STAGES = ("graph", "train-smad", "evaluate")
 
@@ -76,8 +77,6 @@ def _unlink(links: list[Path], root: Path) -> None:
 
 
 def run(cfg: SmagaConfig) -> None:
-    from smaga.cli import run_stage
-
     name = cfg.ablations.row
     if not name:
         known = ", ".join(cfg.ablations.rows) or "none"

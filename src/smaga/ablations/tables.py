@@ -26,7 +26,7 @@ from smaga.ablations.stage import row_metrics, workspace
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
-from smaga.report import paper
+from smaga.report import PAPER_ABLATIONS, PAPER_PSNR_BY_SPLIT
 
 MLP_ROW = "MLP"
 # (metrics JSON key, column label); LPIPS appears only where the real network ran (see docs/evaluation.md)
@@ -112,11 +112,11 @@ def build_tables(cfg: SmagaConfig, results: dict[str, RowResult]) -> dict[str, p
             if table == "extrapolation":
                 for s in EXTRAPOLATION_SPLITS:
                     line.update({f"{k}_{s}": _metric(r, s, k) for k in keys})
-                ref = paper.PSNR_BY_SPLIT if label == "GNN" else {}
+                ref = PAPER_PSNR_BY_SPLIT if label == "GNN" else {}
                 line.update({f"paper_psnr_{s}": ref.get(s, math.nan) for s in EXTRAPOLATION_SPLITS})
             else:
                 line.update({k: _metric(r, split, k) for k in keys})
-                psnr, lpips = paper.ABLATIONS.get(label, (math.nan, math.nan))
+                psnr, lpips = PAPER_ABLATIONS.get(label, (math.nan, math.nan))
                 line.update({"paper_psnr": psnr, "paper_lpips": lpips})
             lines.append(line)
         out[table] = pd.DataFrame(lines)

@@ -24,7 +24,7 @@ def step_child(backend: str, n: int, size: int, threads: int, repeats: int, seed
     import torch
 
     from smaga.bench.scenes import avatar_scene
-    from smaga.render import RenderConfig, _projection, render
+    from smaga.render import RenderConfig, render
     from smaga.runtime import configure_torch
 
     configure_torch(threads, "cpu")  # the kernels the stages train with
@@ -45,20 +45,30 @@ def step_child(backend: str, n: int, size: int, threads: int, repeats: int, seed
         out, grads = step()
         times.append(time.perf_counter() - start)
         cpu.append(time.process_time() - start_cpu)
-    with torch.no_grad():  # tile-Gaussian pairs of this scene (same binning rule for both backends)
-        from smaga.render import _torch_impl
-
-        p = _projection.project(*[t.detach() for t in leaves[:3]], sc.viewmat[None], sc.K[None], size, size)
-        offsets, _ = _torch_impl.bin_tiles(p.means2d, p.radii, p.depths, size, size, cfg.tile_size)
     return {
         "median_s": statistics.median(times),
         "median_cpu_s": statistics.median(cpu),
-        "tile_pairs": int(offsets[-1]),
+        "tile_pairs": tile_pairs(out.means2d.detach().numpy(), out.radii.numpy(), size, size, cfg.tile_size),
         "image": out.image.detach().numpy(),
         "grads": [g.numpy() for g in grads],
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "backend": out.backend,
     }
+
+
+def tile_pairs(means2d: np.ndarray, radii: np.ndarray, width: int, height: int, tile: int) -> int:
+    """The tile-Gaussian pairs a render bins: each visible Gaussian's screen rectangle (centre +- radius) in
+    tiles, clipped to the image. The rule of the renderer's binning (smaga.render's pure-torch `bin_tiles`),
+    computed here from what `render` returns so that the benchmark reads the renderer's public API only.
+
+    means2d [..., N, 2] pixels, radii [..., N, 2] pixels (0 where culled).
+    """
+    lim = np.array([(width + tile - 1) // tile, (height + tile - 1) // tile])
+    tm, tr = means2d.astype(np.float32) / tile, radii.astype(np.float32) / tile
+    lo = np.minimum(np.floor(tm - tr).astype(np.int64).clip(min=0), lim)
+    hi = np.minimum(np.ceil(tm + tr).astype(np.int64).clip(min=0), lim)
+    size = (hi - lo).clip(min=0)
+    return int((size[..., 0] * size[..., 1] * (radii > 0).all(-1)).sum())
 
 
 def _in_child(*args: Any) -> dict[str, Any]:
@@ -68,7 +78,7 @@ def _in_child(*args: Any) -> dict[str, Any]:
 
 def run_cell(n: int, size: int, threads: int, repeats: int, torch_repeats: int, seed: int = 0) -> dict[str, Any]:
     """One benchmark cell: the C++ backend, with the pure-torch backend as baseline and oracle."""
-    from smaga.render.config import RenderConfig
+    from smaga.render import RenderConfig
 
     cpp = _in_child("cpp", n, size, threads, repeats, seed)
     ref = _in_child("torch", n, size, threads, torch_repeats, seed)

@@ -28,8 +28,7 @@ import torch
 
 from smaga.distill.depth import RayDepths
 from smaga.errors import SmagaError
-from smaga.nerf4d.hull import Grid
-from smaga.nerf4d.model import NeRF4D
+from smaga.nerf4d import Grid, NeRF4D
 
 
 def segment_samples(origin: torch.Tensor, dirs: torch.Tensor, start: torch.Tensor, stop: torch.Tensor,
@@ -51,20 +50,14 @@ def segment_samples(origin: torch.Tensor, dirs: torch.Tensor, start: torch.Tenso
 
 
 def canonical_voxels(model: NeRF4D, rays: RayDepths, hull: Grid, hull_occ: torch.Tensor, grid: Grid,
-                     pts: torch.Tensor, t: int, eye: torch.Tensor) -> torch.Tensor:
-    """Distinct flat indices into `grid` of world points [n, 3] at time t, seen from camera centre eye [3],
-    canonicalised as the NeRF does.
+                     pts: torch.Tensor, t: int) -> torch.Tensor:
+    """Distinct flat indices into `grid` of world points [n, 3] at time t, canonicalised as the NeRF does.
 
     Points whose skeleton-canonical position is outside the hull are dropped: the NeRF never evaluates them.
     """
-    k = torch.tensor([t])
-    if model.needs_eye:  # the across-view residual: each point's camera centre, carried by its blend
-        x_sk, eye_sk = (a[0] for a in rays.warp.canonicalise(pts[None], k, eye[None]))
-    else:
-        x_sk, eye_sk = rays.warp.canonicalise(pts[None], k)[0], None
-    inside = hull.lookup(hull_occ, x_sk)
-    x_sk, eye_sk = x_sk[inside], (eye_sk[inside] if eye_sk is not None else None)
-    x_c = x_sk + model.offset(x_sk, torch.full((len(x_sk),), t, dtype=torch.long), eye_sk)
+    x_sk = rays.warp.canonicalise(pts[None], torch.tensor([t]))[0]
+    x_sk = x_sk[hull.lookup(hull_occ, x_sk)]
+    x_c = x_sk + model.offset(x_sk, torch.full((len(x_sk),), t, dtype=torch.long))
     ijk = torch.floor((x_c - torch.as_tensor(grid.lo, dtype=torch.float32)) / grid.voxel).long()
     size = torch.as_tensor(grid.shape)
     ijk = ijk[((ijk >= 0) & (ijk < size)).all(-1)]
@@ -103,7 +96,7 @@ def carve_votes(model: NeRF4D, rays: RayDepths, hull: Grid, hull_occ: torch.Tens
                         (torch.maximum(near, front - margin), torch.minimum(far, depth + margin)),
                         (torch.maximum(near, depth + margin), far))  # empty where the ray did not terminate
             for hit, (a, b) in zip(hits, segments):
-                hit.append(canonical_voxels(model, rays, hull, hull_occ, grid, segment_samples(o, d, a, b, step), t, o))
+                hit.append(canonical_voxels(model, rays, hull, hull_occ, grid, segment_samples(o, d, a, b, step), t))
         for count, hit in zip(votes, hits):
             if hit:
                 count[torch.unique(torch.cat(hit))] += 1

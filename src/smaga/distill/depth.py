@@ -15,11 +15,9 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from smaga.errors import SmagaError
 from smaga.io.subject import PreparedSubject
-from smaga.nerf4d.hull import Grid
-from smaga.nerf4d.model import NeRF4D, render_rays
-from smaga.nerf4d.train import Views, gather_rays, view_ranges
-from smaga.nerf4d.warp import SkeletonWarp
+from smaga.nerf4d import Grid, NeRF4D, SkeletonWarp, Views, gather_rays, render_rays, view_ranges
 
 
 @dataclass
@@ -46,15 +44,12 @@ class RayDepths:
 
 def warp_of(subject: PreparedSubject, meta: dict) -> SkeletonWarp:
     """The skeleton warp a 4D NeRF checkpoint was trained with (its provenance `meta`)."""
-    skirt = meta.get("skin_skirt", (0.0, 0.0))
-    return SkeletonWarp(subject.poses(), list(meta["frames"]), int(meta["skin_k"]), float(meta["skin_sigma"]),
-                        (float(skirt[0]), float(skirt[1])))
-
-
-def select_views(allv: Views, used: list[int]) -> Views:
-    """The sub-list `used` of a Views (indices into it)."""
-    return Views([allv.cams[v] for v in used], allv.times[used], allv.rgb[used], allv.mask[used],
-                 allv.origins[used], allv.dirs[used])
+    # checkpoints up to commit 0429a94 record the retired skirt-aware weights, off as [0, 0] unless asked for
+    inner, outer = (float(x) for x in meta.get("skin_skirt", (0.0, 0.0)))
+    if outer > inner:
+        raise SmagaError(f"{subject.name}: its 4D NeRF was trained with skirt-aware weights (skin_skirt {inner},"
+                         f" {outer}), an option retired after commit 0429a94; retrain it with `smaga nerf4d`")
+    return SkeletonWarp(subject.poses(), list(meta["frames"]), int(meta["skin_k"]), float(meta["skin_sigma"]))
 
 
 @torch.no_grad()
@@ -69,7 +64,7 @@ def ray_depths(model: NeRF4D, warp: SkeletonWarp, train_views: Views, hull: Grid
         front_quantile: the share of a ray's alpha in front of its `front` depth.
     """
     assert views_used.ndim == 1, f"views_used {tuple(views_used.shape)} != [K]"
-    views = select_views(train_views, views_used.tolist())
+    views = train_views.select(views_used.tolist())
     near, far = view_ranges(warp, views, hull, hull_occ)
     depth = torch.full(near.shape, float("inf"))
     front = depth.clone()

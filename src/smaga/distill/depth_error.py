@@ -4,7 +4,7 @@ Precision at the canonical frame says *that* centres are off; this says *where*:
 termination depth (the median-weight sample, `smaga.distill.depth`) against the camera depth of the visible
 ground-truth surface at that pixel and frame (z-buffer of body + garment by the benchmark's own rasteriser).
 On skirt_long the error is mostly in front of the surface: one camera pins depth only through the frames'
-consistency, which each frame's own shape can escape (docs/pgi.md, "Where the depth goes wrong").
+consistency, which each frame's own shape can escape (docs/experiments/pgi-residual-penalty.md).
 """
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from smaga.distill.depth import RayDepths
-from smaga.synth.clothed import ClothedScene
+from smaga.scene import ClothedScene
 
 
 def signed_depth_errors(rays: RayDepths, frames: list[int], scene: ClothedScene) -> tuple[np.ndarray, np.ndarray]:

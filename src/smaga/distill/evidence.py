@@ -1,11 +1,11 @@
 """What distill's rules test, per voxel of the canonical grid, gathered once; and the rules themselves.
 
-`smaga distill` keeps a voxel when its time-averaged density passes the threshold (and the shell), it lies near a
+`smaga distill` keeps a voxel when its time-averaged density passes the threshold, it lies near a
 training ray's termination point (the surface band), enough views do not see through it (carving), not nearly all
 of them see it hidden (interior), and enough views' silhouettes hold it (silhouette consistency). The first two
 tests' inputs and the three vote counts depend only on the model and the rays, not on the rules' shares, so they
 are gathered once (`gather`) and the rules applied after (`select`). The stage runs the two back to back;
-`smaga bench distill` applies many settings of the shares to one gathering (docs/pgi.md).
+`smaga experiment distill` applies many settings of the shares to one gathering (docs/pgi.md).
 """
 
 from __future__ import annotations
@@ -20,9 +20,8 @@ from scipy.spatial import cKDTree
 from smaga.distill.carve import Votes, carve_votes, carved, interior
 from smaga.distill.config import DistillConfig
 from smaga.distill.depth import RayDepths
-from smaga.distill.grid import frame_samples, threshold_shell, time_averaged_density
-from smaga.nerf4d.hull import Grid, held
-from smaga.nerf4d.model import NeRF4D
+from smaga.distill.grid import frame_samples, time_averaged_density
+from smaga.nerf4d import Grid, NeRF4D, held
 
 # canonical points [N, 3] -> the views' votes for them being inside the masks [N] and the votes' total
 SilhouetteVotes = Callable[[torch.Tensor], tuple[torch.Tensor, float]]
@@ -85,10 +84,10 @@ def gather(model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, c: DistillConfig, 
 
 
 def select(ev: Evidence, c: DistillConfig) -> tuple[np.ndarray, dict[str, int]]:
-    """[G] bool: the voxels c's rules keep, applied in the stage's order (threshold and shell, band, carving,
-    interior, silhouettes), and how many each of the last three dropped ({carved, interior, outside})."""
+    """[G] bool: the voxels c's rules keep, applied in the stage's order (threshold, band, carving, interior,
+    silhouettes), and how many each of the last three dropped ({carved, interior, outside})."""
     assert c.threshold >= ev.floor, f"threshold {c.threshold} below the evidence's floor {ev.floor}"
-    keep = threshold_shell(ev.density.reshape(ev.grid.shape).numpy(), c.threshold, c.shell / ev.grid.voxel).reshape(-1)
+    keep = ev.density.numpy() > c.threshold
     if ev.band is not None:
         keep &= ev.band
     counts = {"carved": 0, "interior": 0, "outside": 0}

@@ -1,4 +1,4 @@
-"""From a trained 4D NeRF to canonical Gaussians: time-averaged density, threshold, shell, clustering.
+"""From a trained 4D NeRF to canonical Gaussians: time-averaged density and clustering.
 
 sigma_bar(x) = 1/K sum_k sigma(x, t_k) over K evenly spaced training frames, on a canonical voxel grid. The
 canonical density is time-dependent (K-Planes space-time planes), so the average keeps what is there at every
@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 import torch
-from scipy import ndimage
 from scipy.spatial import cKDTree
 
 from smaga.errors import SmagaError
-from smaga.nerf4d.model import NeRF4D
+from smaga.nerf4d import NeRF4D
 
 
 def frame_samples(n_times: int, k: int) -> torch.Tensor:
@@ -37,19 +36,6 @@ def time_averaged_density(model: NeRF4D, points: torch.Tensor, times: torch.Tens
         ts = times[None].expand(x.shape[0], -1).reshape(-1)
         out[s : s + per] = model.canonical(xs, ts)[0].reshape(x.shape[0], len(times)).mean(1)
     return out
-
-
-def threshold_shell(density: np.ndarray, threshold: float, shell_voxels: float) -> np.ndarray:
-    """[X, Y, Z] density -> bool grid of voxels above `threshold` lying at most `shell_voxels` inside the solid.
-
-    Rays stop at the first surface, so voxels deep inside a solid are never seen and carry no appearance;
-    a Gaussian there only slows the deformer. The grid's border counts as outside. shell_voxels <= 0 keeps all.
-    """
-    solid = density > threshold
-    if shell_voxels <= 0 or not solid.any():
-        return solid
-    depth = ndimage.distance_transform_edt(np.pad(solid, 1))[1:-1, 1:-1, 1:-1]  # voxels to the nearest outside
-    return solid & (depth <= max(shell_voxels, 1.0))
 
 
 def _cells(points: np.ndarray, lo: np.ndarray, size: float) -> tuple[np.ndarray, np.ndarray]:

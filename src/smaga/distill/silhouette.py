@@ -3,20 +3,18 @@
 The NeRF trains inside a loose visual hull (a fraction of the frames, dilated masks) so that a swinging garment is
 not cut away; its density fills part of the slack with a fuzzy outer layer. A point that the training
 silhouettes rule out in many views is that layer, not the subject: distill drops voxels held by fewer than a
-share of the views, tested against masks dilated by a pixel (docs/pgi.md, "Silhouette consistency").
+share of the views, tested against masks dilated by a pixel (docs/experiments/pgi-silhouette-consistency.md).
 
-The views vote with the 4D NeRF sampler's heading weights (`smaga.nerf4d.train.heading_weights`): a monocular
+The views vote with the 4D NeRF sampler's heading weights (`smaga.nerf4d.heading_weights`): a monocular
 video sees its subject mostly from the front, and only the few side-on views rule out a layer in front of the
-trunk; counted one vote each, they are outvoted (docs/pgi.md, "Balancing the silhouette test").
+trunk; counted one vote each, they are outvoted (docs/experiments/pgi-silhouette-balance.md).
 """
 
 from __future__ import annotations
 
 import torch
 
-from smaga.nerf4d.hull import held, mask_votes
-from smaga.nerf4d.train import Views, heading_weights, view_headings
-from smaga.nerf4d.warp import SkeletonWarp
+from smaga.nerf4d import SkeletonWarp, Views, heading_weights, held, mask_votes, view_headings
 
 
 def silhouette_votes(x: torch.Tensor, warp: SkeletonWarp, views: Views, dilate_px: int, balance: float = 0.0,
@@ -35,5 +33,5 @@ def silhouette_votes(x: torch.Tensor, warp: SkeletonWarp, views: Views, dilate_p
 def silhouette_consistent(x: torch.Tensor, warp: SkeletonWarp, views: Views, fraction: float,
                           dilate_px: int, balance: float = 0.0, bins: int = 12) -> torch.Tensor:
     """[N] bool: canonical points [N, 3] inside the dilated mask in at least `fraction` of the training views'
-    votes (`silhouette_votes`; the hull's test, `smaga.nerf4d.hull.carve`)."""
+    votes (`silhouette_votes`; the hull's test, `smaga.nerf4d.held`)."""
     return held(*silhouette_votes(x, warp, views, dilate_px, balance, bins), fraction)

@@ -3,7 +3,7 @@
 Secondary motion lives on the garment, a few percent of the pixels; PSNR over the whole frame dilutes it
 (on skirt_long's test_pose, default profile, the visible garment covers 2.1 % of the pixels and carries 61 %
 (SMAD) and 67 % (LBS) of the squared error, docs/evaluation.md). `psnr_garment` scores those pixels alone.
-Visibility comes from the benchmark's own mesh rasterizer (`smaga.synth.clothed`: z-buffer of body + garment
+Visibility comes from the benchmark's own mesh rasterizer (`smaga.scene.ClothedScene`: z-buffer of body + garment
 at the camera's resolution), so body parts in front of the garment (an arm across a skirt) are not counted.
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from smaga.io.subject import Camera, PreparedSubject
-from smaga.synth.clothed import ClothedScene
+from smaga.scene import ClothedScene
 
 
 class GarmentRegions:

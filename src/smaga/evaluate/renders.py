@@ -1,4 +1,4 @@
-"""Read access to a method's renders (docs/conventions.md, "Renders of a method"), validating as it reads.
+"""Read access to a method's renders (docs/conventions.md, "Files"), validating as it reads.
 
     <root>/data/renders/<subject>/<method>/<split>/<cam>/<t:05d>.png   8-bit sRGB, black background
     <root>/data/renders/<subject>/<method>/<split>/centres.npy         [F, N, 3] float32, splits.json order

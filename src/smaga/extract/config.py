@@ -4,6 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from smaga.errors import SmagaError
+
+# one reader module per source kind (smaga.extract.stage.READERS) and the mask methods (smaga.extract.masking)
+SOURCES = ("video", "images", "zju_mocap", "people_snapshot", "dress4d")
+MASK_METHODS = ("auto", "files", "video", "clean_plate", "chroma")
 
 
 @dataclass
@@ -57,3 +62,23 @@ class ExtractConfig:
     resolution: int = 128  # output side in pixels (the profile's synth.resolution); 0 = keep native size
     mask: MaskConfig = field(default_factory=MaskConfig)
     poses: PoseConfig = field(default_factory=PoseConfig)
+
+    def check(self) -> None:
+        """Raise SmagaError naming the field when a value is outside its domain. Only values that are wrong
+        whatever the input is: `input`, the files and what the layout holds are checked by the stage."""
+        if self.source not in SOURCES:
+            raise SmagaError(f"extract.source='{self.source}': unknown layout; known: {', '.join(SOURCES)}")
+        if self.mask.method not in MASK_METHODS:
+            raise SmagaError(f"extract.mask.method='{self.mask.method}': unknown; known: {', '.join(MASK_METHODS)}")
+        if len(self.mask.key_color) != 3:
+            raise SmagaError(f"extract.mask.key_color={list(self.mask.key_color)}: need 3 values (sRGB 0-1)")
+        for key in ("stride", "test_view_every"):
+            if getattr(self, key) < 1:
+                raise SmagaError(f"extract.{key}: {getattr(self, key)} < 1")
+        for key in ("start", "max_frames", "resolution", "fps", "crop_margin"):
+            if getattr(self, key) < 0:
+                raise SmagaError(f"extract.{key}: {getattr(self, key)} < 0")
+        if not 0.0 <= self.holdout < 1.0:
+            raise SmagaError(f"extract.holdout={self.holdout}: must be in [0, 1)")
+        if not 0.0 < self.fov_deg < 180.0:
+            raise SmagaError(f"extract.fov_deg: {self.fov_deg} is not a field of view in (0, 180) degrees")

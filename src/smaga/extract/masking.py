@@ -12,10 +12,10 @@ from typing import Callable
 import numpy as np
 
 from smaga.errors import SmagaError
-from smaga.extract.config import ExtractConfig, MaskConfig
+from smaga.extract.config import MASK_METHODS, ExtractConfig, MaskConfig
 from smaga.extract.core import FrameSource, RawSubject, list_images, read_mask, read_rgb
 
-METHODS = ("auto", "files", "video", "clean_plate", "chroma")
+METHODS = MASK_METHODS
 
 
 def clean(mask: np.ndarray, cfg: MaskConfig) -> np.ndarray:

@@ -12,7 +12,7 @@ import numpy as np
 
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
-from smaga.extract.config import ExtractConfig
+from smaga.extract.config import SOURCES, ExtractConfig
 from smaga.extract.core import RawSubject
 from smaga.extract.crop import Box, crop_camera, crop_image, subject_box
 from smaga.extract.masking import MaskQuality, mask_fn
@@ -27,6 +27,7 @@ READERS = {
     "people_snapshot": "smaga.extract.people_snapshot",
     "dress4d": "smaga.extract.dress4d",
 }
+assert tuple(READERS) == SOURCES, "ExtractConfig.check names the readers' source kinds"
 
 
 def read_source(cfg: ExtractConfig) -> RawSubject:

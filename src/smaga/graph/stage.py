@@ -37,8 +37,7 @@ def read_canonical(path: Path) -> Gaussians:
 
 def run(cfg: SmagaConfig) -> None:
     g = cfg.graph
-    if g.n_nodes < 2 or g.k < 1 or g.rho_a_scale <= 0:
-        raise SmagaError(f"graph: need n_nodes >= 2, k >= 1, rho_a_scale > 0 (got {g.n_nodes}, {g.k}, {g.rho_a_scale})")
+    g.check()  # again: a config built in code (dataclasses.replace, the tests) skips validate
     src = cfg.paths.canonical(cfg.subject.name) / "gaussians.ply"
     graph = build_graph(read_canonical(src), g.n_nodes, g.k, g.symmetric, g.rho_a_scale)
     dest = graph_path(cfg.paths, cfg.subject.name)

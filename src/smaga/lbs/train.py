@@ -142,8 +142,10 @@ def save_checkpoint(path: Path, model: LbsAvatar, opt: torch.optim.Adam, state: 
         "densify_state": state.densify_state,
         "history": state.history,
     }
-    with atomic_file(path) as tmp:
-        torch.save(doc, tmp)
+    # a file object: torch names the zip's inner folder "archive", not after the temporary file (its name
+    # holds the PID), so the bytes repeat run to run and `dvc repro` reproduces them
+    with atomic_file(path) as tmp, open(tmp, "wb") as f:
+        torch.save(doc, f)
 
 
 def load_checkpoint(path: Path, model: LbsAvatar, cfg: LbsConfig, fingerprint: str) -> tuple[TrainState, torch.optim.Adam]:

@@ -7,8 +7,6 @@ at 1, so every field starts static in time and the time planes only move where t
 
 from __future__ import annotations
 
-import math
-
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -56,54 +54,23 @@ def _mlp(n_in: int, hidden: int, n_out: int) -> nn.Sequential:
     return nn.Sequential(nn.Linear(n_in, hidden), nn.ReLU(), nn.Linear(hidden, n_out))
 
 
-GEOMETRIES = ("density", "sdf")
-SDF_UNIT = 0.1  # metres per unit of the MLP's SDF output, so the network works with O(1) values
-SDF_START = 0.5  # initial SDF output (5 cm outside everywhere): nearly transparent, as the density's start
-
-
-def laplace_density(sdf: torch.Tensor, beta: float | torch.Tensor) -> torch.Tensor:
-    """VolSDF's density (1/m) of a signed distance (metres, negative inside): (1 / beta) * LaplaceCDF(-sdf; beta).
-
-    1 / beta inside, 1 / (2 beta) on the surface, falling as exp(-sdf / beta) outside: a surface as sharp as
-    beta, with no room for the fog a free density grows (docs/pgi.md "An SDF-based density").
-    """
-    e = 0.5 * torch.exp(-sdf.abs() / beta)
-    return torch.where(sdf > 0, e, 1.0 - e) / beta
-
-
 class CanonicalField(nn.Module):
-    """Time-dependent canonical density (1/m) and colour: multi-scale HexPlanes + one MLP.
+    """Time-dependent canonical density (1/m) and colour: multi-scale HexPlanes + one MLP whose first output is
+    a log density (truncated exp) and the other three the colour's logits."""
 
-    geometry "density": the MLP's first output is a log density (truncated exp). "sdf": it is a signed
-    distance (SDF_UNIT metres per unit) turned into density by `laplace_density` at the buffer `beta`
-    (metres), which training anneals.
-    """
-
-    def __init__(self, plane_res: list[int], time_res: int, features: int, hidden: int,
-                 geometry: str = "density") -> None:
+    def __init__(self, plane_res: list[int], time_res: int, features: int, hidden: int) -> None:
         super().__init__()
-        assert geometry in GEOMETRIES, f"geometry {geometry!r} not in {GEOMETRIES}"
-        self.geometry = geometry
         self.scales = nn.ModuleList([HexPlane(r, time_res, features) for r in plane_res])
         self.mlp = _mlp(features * len(plane_res), hidden, 4)
         # start nearly transparent (sigma ~ 1/m) so early rays see through the hull rather than a wall
-        nn.init.constant_(self.mlp[2].bias[:1], SDF_START if geometry == "sdf" else 0.0)
-        if geometry == "sdf":  # only then, so density checkpoints keep their keys
-            self.register_buffer("beta", torch.tensor(0.05))
+        nn.init.constant_(self.mlp[2].bias[:1], 0.0)
 
     def features(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
         return torch.cat([s(x, t) for s in self.scales], -1)
 
-    def sdf(self, x: torch.Tensor, t: torch.Tensor) -> torch.Tensor:
-        """x [n, 3], t [n] normalised -> signed distance [n] in metres (geometry "sdf" only)."""
-        assert self.geometry == "sdf", "sdf() of a density field"
-        return self.mlp(self.features(x, t))[:, 0] * SDF_UNIT
-
     def forward(self, x: torch.Tensor, t: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """x [n, 3], t [n] normalised -> density [n] (per metre, >= 0), rgb [n, 3] in (0, 1)."""
         h = self.mlp(self.features(x, t))
-        if self.geometry == "sdf":
-            return laplace_density(h[:, 0] * SDF_UNIT, self.beta), torch.sigmoid(h[:, 1:])
         return _trunc_exp(h[:, 0]), torch.sigmoid(h[:, 1:])
 
     def planes(self) -> list[HexPlane]:
@@ -125,7 +92,6 @@ class OffsetVolume(nn.Module):
         super().__init__()
         assert res >= 2 and time_res >= 1, f"res {res}, time_res {time_res}"
         self.res, self.time_res = res, max(time_res, 2)
-        self.lr_scale = 1.0  # of the training lr (see MotionOffset)
         self.volume = nn.Parameter(torch.zeros(1, 3, res, res, self.time_res * res))
         free = torch.ones(1, 1, 1, 1, self.time_res * res)
         free[..., :res] = 0.0
@@ -149,17 +115,6 @@ class OffsetVolume(nn.Module):
             out = out + w * v[0, :, :, 0, 0].T
         return out
 
-    def last_slice(self, t: float) -> int:
-        """The last time slice a view at normalised time t in [-1, 1] reads (its upper lerp neighbour)."""
-        return min(math.ceil((t + 1) * 0.5 * (self.time_res - 1) - 1e-6), self.time_res - 1)
-
-    @torch.no_grad()
-    def carry_forward(self, last: int, upto: int) -> None:
-        """Slices last+1 .. upto start from slice `last`'s offsets (a tracker's warm start)."""
-        R = self.res
-        for k in range(last + 1, upto + 1):
-            self.volume[..., k * R : (k + 1) * R] = self.volume[..., last * R : (last + 1) * R]
-
     def slices(self) -> torch.Tensor:
         """[3, R(z), R(y), T, R(x)] view of the volume."""
         R, T = self.res, self.time_res
@@ -176,44 +131,6 @@ class OffsetVolume(nn.Module):
         if v.shape[3] < 3:
             return v.sum() * 0.0
         return (v[:, :, :, 2:] - 2 * v[:, :, :, 1:-1] + v[:, :, :, :-2]).pow(2).mean()
-
-
-class MotionOffset(nn.Module):
-    """Residual offset (metres) linear in per-frame motion features: delta(x, z) = sum_k z_k B_k(x).
-
-    B is a coarse 3D grid of K offset fields ([1, 3K, R, R, R], trilinear), z the frame's motion features
-    (smaga.nerf4d.motion; zero at the canonical frame, so its deformation is the identity). One grid_sample call
-    of 3K channels per point; it starts at zero (training begins from the pure skeleton warp). Unlike
-    `OffsetVolume`, no frame has an offset of its own: a frame's residual follows from its motion alone.
-    """
-
-    def __init__(self, res: int, n_features: int) -> None:
-        super().__init__()
-        assert res >= 2 and n_features >= 1, f"res {res}, n_features {n_features}"
-        self.res, self.n_features = res, n_features
-        # a point's offset sums K basis values that Adam steps the same way for its gradient, so at lr an offset
-        # moves by lr times the features' L1 norm per step: at lr / K (features of unit spread) it moves about as
-        # far as OffsetVolume's (at lr, the offsets diverged to tens of cm; docs/pgi.md)
-        self.lr_scale = 1.0 / n_features
-        self.volume = nn.Parameter(torch.zeros(1, 3 * n_features, res, res, res))
-
-    def forward(self, x: torch.Tensor, z: torch.Tensor) -> torch.Tensor:
-        """x [n, 3] in [-1, 1], z [n, K] motion features -> offset [n, 3] in metres."""
-        assert x.ndim == 2 and x.shape[1] == 3, f"x {tuple(x.shape)} != [n, 3]"
-        assert z.shape == (x.shape[0], self.n_features), f"z {tuple(z.shape)} != [{x.shape[0]}, {self.n_features}]"
-        grid = x[None, :, None, None]  # [1, n, 1, 1, 3] (W, H, D) = (x, y, z)
-        b = F.grid_sample(self.volume, grid, mode="bilinear", padding_mode="border", align_corners=True)
-        b = b[0, :, :, 0, 0].T.reshape(-1, self.n_features, 3)  # [n, K, 3]
-        return torch.einsum("nk,nkc->nc", z, b)
-
-    def tv(self) -> torch.Tensor:
-        """Mean squared spatial neighbour difference of the K offset fields."""
-        v = self.volume[0]
-        return sum((d[1:] - d[:-1]).pow(2).mean() for d in (v.movedim(a, 0) for a in (1, 2, 3)))
-
-    def time_smoothness(self) -> torch.Tensor:
-        """Zero: the residual is as smooth in time as the motion features (moving averages of velocities)."""
-        return self.volume.sum() * 0.0
 
 
 class _TruncExp(torch.autograd.Function):

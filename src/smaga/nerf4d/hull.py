@@ -10,13 +10,21 @@ like a ring of cameras around a static body.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 import torch
 from scipy import ndimage
 
+from smaga.errors import SmagaError
 from smaga.io.subject import Camera
+from smaga.nerf4d.config import NeRF4DConfig
+from smaga.nerf4d.warp import SkeletonWarp
+
+if TYPE_CHECKING:
+    from smaga.nerf4d.views import Views
+
+_GROUND_SLACK = 0.05  # metres below z = 0 kept in the canonical box (feet, anti-aliased soles)
 
 
 @dataclass
@@ -102,7 +110,7 @@ def mask_votes(
 
 def held(votes: torch.Tensor, total: float, min_fraction: float) -> torch.Tensor:
     """[P] bool: `mask_votes`' points held by at least `min_fraction` of the views' total vote."""
-    # at unit weights: integer votes >= min_fraction * V, the hull's test since session 1
+    # at unit weights: integer votes >= min_fraction * V, the hull's test from its first version on
     return votes >= min_fraction * total - 1e-9
 
 
@@ -160,3 +168,20 @@ def depth_ranges(
         nears.append(torch.as_tensor(near))
         fars.append(torch.as_tensor(far))
     return torch.stack(nears), torch.stack(fars)
+
+
+def build_hull(warp: SkeletonWarp, views: "Views", cfg: NeRF4DConfig) -> tuple[Grid, torch.Tensor]:
+    """Canonical box around the canonical skeleton, carved by the masks; returns the grid and [X, Y, Z] bool."""
+    j = warp.joints_c.numpy().astype(np.float64)
+    lo, hi = j.min(0) - cfg.bbox_margin, j.max(0) + cfg.bbox_margin
+    lo[2] = max(lo[2], -_GROUND_SLACK)
+    grid = Grid.around(lo, hi, cfg.hull_resolution)
+    x = grid.centres()
+    w = warp.canonical_weights(x)
+    occ = carve(lambda v: warp.forward(x, int(views.times[v]), w), views.cams, views.mask.numpy(),
+                cfg.hull_min_fraction, cfg.hull_dilate_px, cfg.hull_mask_threshold)
+    # one voxel of slack so nearest-voxel lookups never clip a surface lying on the hull's boundary
+    occ = ndimage.binary_dilation(occ.reshape(grid.shape).numpy(), iterations=1)
+    if not occ.any():
+        raise SmagaError("nerf4d: the visual hull is empty (masks and skeleton disagree: check poses.npz and masks)")
+    return grid, torch.as_tensor(occ)

@@ -1,17 +1,14 @@
 """The 4D NeRF: skeleton canonicalisation + residual deformation + canonical K-Planes field, volume rendered.
 
 Observed point x at view v (time t_v):  x_sk = skeleton_canonicalise(x, v);  x_c = x_sk + delta(x_sk, t_v);
-density and colour = canonical_field(x_c, t_v). With the `across_view` residual, delta loses its component along
-the view's ray at x_sk: one camera pins where a surface lies across its rays (the silhouette), not along them.
-With the `motion` residual, delta is a fixed linear function of the frame's root motion (smaga.nerf4d.motion), so
-no frame has a residual of its own.
+density and colour = canonical_field(x_c, t_v).
 Samples whose x_sk falls outside the visual hull are empty by construction (the field is never evaluated there),
 which is what makes CPU training affordable.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -20,13 +17,15 @@ import torch
 from torch import nn
 
 from smaga.errors import SmagaError
-from smaga.nerf4d.field import CanonicalField, MotionOffset, OffsetVolume
+from smaga.nerf4d.field import CanonicalField, OffsetVolume
 from smaga.nerf4d.hull import Grid
-from smaga.nerf4d.motion import n_features
+from smaga.nerf4d.views import Views, gather_rays
 from smaga.nerf4d.warp import SkeletonWarp
 
-CHECKPOINT = "checkpoint.pt"
-RESIDUALS = ("free", "across_view", "motion")
+CHECKPOINT = "checkpoint.pt"  # the stage's networks, normalisation, hull and provenance (`save_checkpoint`)
+METRICS = "metrics.json"  # the stage's silhouette IoU, final losses and timings
+# FieldSpec keys of checkpoints written up to commit 0429a94, and the only values this code can load
+_RETIRED_SPEC = {"geometry": "density", "residual": "free", "motion_taus": []}
 
 
 @dataclass
@@ -38,9 +37,6 @@ class FieldSpec:
     hidden: int
     time_res: int
     deform_res: int
-    geometry: str = "density"  # or "sdf" (smaga.nerf4d.field.GEOMETRIES); absent from older checkpoints
-    residual: str = "free"  # or "across_view", "motion" (RESIDUALS); absent from older checkpoints
-    motion_taus: list[float] = field(default_factory=list)  # the motion residual's moving averages (frames)
 
 
 class NeRF4D(nn.Module):
@@ -50,13 +46,8 @@ class NeRF4D(nn.Module):
         super().__init__()
         self.spec, self.n_times = spec, int(n_times)
         time_res = max(2, min(spec.time_res, self.n_times))
-        self.field = CanonicalField(list(spec.plane_res), time_res, spec.features, spec.hidden, spec.geometry)
-        if spec.residual == "motion":
-            self.deform: OffsetVolume | MotionOffset = MotionOffset(spec.deform_res, n_features(spec.motion_taus))
-            # per-view motion features (smaga.nerf4d.motion), set by `set_motion` and saved with the state
-            self.register_buffer("motion", torch.zeros(self.n_times, self.deform.n_features))
-        else:
-            self.deform = OffsetVolume(spec.deform_res, time_res)
+        self.field = CanonicalField(list(spec.plane_res), time_res, spec.features, spec.hidden)
+        self.deform = OffsetVolume(spec.deform_res, time_res)
         lo, hi = torch.as_tensor(box_lo, dtype=torch.float32), torch.as_tensor(box_hi, dtype=torch.float32)
         self.register_buffer("centre", (lo + hi) / 2)
         self.register_buffer("radius", ((hi - lo).max() / 2).reshape(()))
@@ -68,60 +59,13 @@ class NeRF4D(nn.Module):
         """View indices [n] -> time in [-1, 1] (view 0, the canonical frame, is -1)."""
         return views.float() * (2.0 / max(self.n_times - 1, 1)) - 1.0
 
-    def set_motion(self, z: torch.Tensor) -> None:
-        """The motion residual's features [n_times, K] of every training view (zero at view 0)."""
-        assert self.spec.residual == "motion", "set_motion: only the motion residual has motion features"
-        assert z.shape == self.motion.shape, f"motion features {tuple(z.shape)} != {tuple(self.motion.shape)}"
-        self.motion.copy_(z)
-
-    @property
-    def needs_eye(self) -> bool:
-        """Whether `offset` needs the views' camera centres in canonical space (the across-view residual)."""
-        return self.spec.residual == "across_view"
-
-    def offset(self, x_sk: torch.Tensor, views: torch.Tensor, eye_sk: torch.Tensor | None = None) -> torch.Tensor:
-        """Residual deformation [n, 3] (metres) of skeleton-canonicalised points [n, 3] at views [n].
-
-        eye_sk: [n, 3] each point's view's camera centre carried into canonical space by the point's blend
-        (`SkeletonWarp.canonicalise(..., eyes)`), needed by the across-view residual: the offset's component along
-        the ray (x_sk - eye_sk) is removed, so no frame can move its surface in depth."""
-        if self.spec.residual == "motion":
-            return self.deform(self.normalise(x_sk), self.motion[views])
-        off = self.deform(self.normalise(x_sk), self.time_coord(views))
-        if not self.needs_eye:
-            return off
-        assert eye_sk is not None and eye_sk.shape == x_sk.shape, "the across-view residual needs eye_sk [n, 3]"
-        ray = torch.nn.functional.normalize(x_sk - eye_sk, dim=-1)
-        return off - (off * ray).sum(-1, keepdim=True) * ray
+    def offset(self, x_sk: torch.Tensor, views: torch.Tensor) -> torch.Tensor:
+        """Residual deformation [n, 3] (metres) of skeleton-canonicalised points [n, 3] at views [n]."""
+        return self.deform(self.normalise(x_sk), self.time_coord(views))
 
     def canonical(self, x_c: torch.Tensor, views: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Canonical points [n, 3] at the times of views [n] -> density [n] (1/m), rgb [n, 3]."""
         return self.field(self.normalise(x_c), self.time_coord(views))
-
-    def sdf_gradient(self, x_c: torch.Tensor, views: torch.Tensor, eps: float) -> torch.Tensor:
-        """Central differences [n, 3] (metres per metre) of the canonical SDF at points [n, 3] and views [n].
-
-        Numerical, as Neuralangelo's: one step of `eps` metres spans neighbouring plane cells, so the gradient
-        sees the field around a point rather than inside one cell, and no double backward through grid_sample
-        is needed."""
-        steps = torch.eye(3, device=x_c.device) * eps
-        pts = torch.cat([x_c[None] + steps[:, None], x_c[None] - steps[:, None]]).reshape(-1, 3)  # [6n, 3]
-        s = self.field.sdf(self.normalise(pts), self.time_coord(views).repeat(6)).reshape(2, 3, -1)
-        return ((s[0] - s[1]) / (2 * eps)).T
-
-
-def distortion(weights: torch.Tensor, mid: torch.Tensor, width: torch.Tensor) -> torch.Tensor:
-    """mip-NeRF 360's distortion loss per ray: sum_ij w_i w_j |m_i - m_j| + 1/3 sum_i w_i^2 width_i.
-
-    weights, mid (sample positions along the ray, sorted), width (sample intervals): [..., S], in metres;
-    returns [...]. O(S) with prefix sums; lowest when a ray's weight sits in one short interval (a surface).
-    """
-    assert mid.shape == weights.shape and width.shape == weights.shape, (
-        f"weights {tuple(weights.shape)}, mid {tuple(mid.shape)}, width {tuple(width.shape)}: expected one shape"
-    )
-    wm = weights * mid
-    before_w, before_wm = torch.cumsum(weights, -1) - weights, torch.cumsum(wm, -1) - wm
-    return 2 * (wm * before_w - weights * before_wm).sum(-1) + (weights * weights * width).sum(-1) / 3
 
 
 def render_rays(
@@ -152,7 +96,7 @@ def render_rays(
             sample where `front_quantile` of the ray's alpha has accumulated (the median's at 0.5).
 
     Returns:
-        rgb [V, R, 3], alpha [V, R], distortion [V, R] (metres), and over the evaluated (in-hull) samples: opacity [m], occluded [m]
+        rgb [V, R, 3], alpha [V, R], and over the evaluated (in-hull) samples: opacity [m], occluded [m]
         (1 - transmittance in front, detached), offset [m, 3], x_sk [m, 3], view [m].
     """
     V, R, _ = origins.shape
@@ -166,15 +110,11 @@ def render_rays(
     step = (far - near) / S  # [V, R]
     s = near[..., None] + (torch.arange(S, dtype=torch.float32, device=dev) + u) * step[..., None]  # [V, R, S]
     pts = origins[:, :, None] + s[..., None] * dirs[:, :, None]  # [V, R, S, 3]
-    if model.needs_eye:  # a view's rays share its camera centre
-        x_sk, eye_sk = warp.canonicalise(pts.reshape(V, R * S, 3), views, origins[:, 0])
-        x_sk, eye_sk = x_sk.reshape(V, R, S, 3), eye_sk.reshape(V, R, S, 3)
-    else:
-        x_sk = warp.canonicalise(pts.reshape(V, R * S, 3), views).reshape(V, R, S, 3)
+    x_sk = warp.canonicalise(pts.reshape(V, R * S, 3), views).reshape(V, R, S, 3)
     keep = grid.lookup(occupancy, x_sk)  # [V, R, S]
     view_of = views[:, None, None].expand(V, R, S)[keep]
     xk = x_sk[keep]
-    off = model.offset(xk, view_of, eye_sk[keep] if model.needs_eye else None)
+    off = model.offset(xk, view_of)
     if with_colour:
         sigma, rgb = model.canonical(xk + off, view_of)
     else:
@@ -187,9 +127,7 @@ def render_rays(
     # how much of each evaluated sample is hidden behind what lies in front of it (no gradient through the
     # front): matter there never shows in this view, so the occlusion loss may empty it without any cost
     occluded = (1.0 - trans.detach())[keep]
-    ray_len = dirs.norm(dim=-1)
-    dist = distortion(weights, s * ray_len[..., None], (step * ray_len)[..., None].expand(V, R, S))
-    out = {"alpha": weights.sum(-1), "distortion": dist, "opacity": opacity, "occluded": occluded, "offset": off, "x_sk": xk,
+    out = {"alpha": weights.sum(-1), "opacity": opacity, "occluded": occluded, "offset": off, "x_sk": xk,
            "view": view_of}
     if with_surface:
         cum = torch.cumsum(weights, -1)
@@ -221,6 +159,18 @@ def save_checkpoint(path: Path, model: NeRF4D, grid: Grid, occupancy: torch.Tens
     torch.save(doc, path)
 
 
+def _current_spec(path: Path, spec: dict[str, Any]) -> dict[str, Any]:
+    """A checkpoint's spec without the keys of options retired after commit 0429a94, which it may carry only at
+    the values of today's model (a density field with a free residual)."""
+    spec = dict(spec)
+    for key, value in _RETIRED_SPEC.items():
+        got = spec.pop(key, value)
+        if got != value:
+            raise SmagaError(f"{path}: trained with {key}={got!r}, an option retired after commit 0429a94 (retrain"
+                             " with `smaga nerf4d`, or load it at that commit)")
+    return spec
+
+
 def load_checkpoint(path: Path) -> tuple[NeRF4D, Grid, torch.Tensor, dict[str, Any]]:
     """Rebuild (model, hull grid, hull occupancy, meta) from `save_checkpoint`'s file."""
     path = Path(path)
@@ -228,7 +178,7 @@ def load_checkpoint(path: Path) -> tuple[NeRF4D, Grid, torch.Tensor, dict[str, A
         raise SmagaError(f"{path}: 4D NeRF checkpoint not found (run `smaga nerf4d`)")
     try:
         doc = torch.load(path, map_location="cpu", weights_only=True)
-        spec = FieldSpec(**doc["spec"])
+        spec = FieldSpec(**_current_spec(path, doc["spec"]))
         model = NeRF4D(spec, np.asarray(doc["box"][0]), np.asarray(doc["box"][1]), doc["n_times"])
         model.load_state_dict(doc["state"])
         h = doc["hull"]
@@ -236,3 +186,22 @@ def load_checkpoint(path: Path) -> tuple[NeRF4D, Grid, torch.Tensor, dict[str, A
     except (KeyError, TypeError, RuntimeError) as err:
         raise SmagaError(f"{path}: not a smaga 4D NeRF checkpoint ({err})") from None
     return model.eval(), grid, h["occupancy"].bool(), doc["meta"]
+
+
+@torch.no_grad()
+def silhouette_iou(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torch.Tensor,
+                   near: torch.Tensor, far: torch.Tensor, samples: int, stride: int, chunk: int = 8192) -> list[float]:
+    """IoU of rendered alpha (> 0.5) against the mask (>= 0.5) for every `stride`-th training view."""
+    ious = []
+    for v in range(0, len(views), max(stride, 1)):
+        pix = torch.nonzero(near[v] < far[v]).flatten()
+        alpha = torch.zeros(near.shape[1], device=near.device)
+        for s in range(0, len(pix), chunk):
+            p = pix[s : s + chunk][None]
+            o, d, n, f, _, _ = gather_rays(views, torch.tensor([v]), p, near, far)
+            out = render_rays(model, warp, grid, occ, o, d, n, f, views.times[v : v + 1], samples, with_colour=False)
+            alpha[p[0]] = out["alpha"][0]
+        a, m = alpha.cpu() > 0.5, views.mask[v].flatten().cpu() >= 0.5
+        union = int((a | m).sum())
+        ious.append(float((a & m).sum()) / union if union else 1.0)
+    return ious

@@ -9,19 +9,17 @@ gsplat on CUDA. Modules with a leading underscore are internal. `render` and `Re
 on first access, so `smaga.config` can read `RenderConfig` without importing torch.
 """
 
-from typing import TYPE_CHECKING, Any
+from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+from smaga._lazy import lazy_exports
 from smaga.render.config import RenderConfig
 
 if TYPE_CHECKING:
     from smaga.render._render import RenderOutput, render
 
-__all__ = ["RenderConfig", "RenderOutput", "render"]
-
-
-def __getattr__(name: str) -> Any:
-    if name in ("render", "RenderOutput"):
-        from smaga.render import _render
-
-        return getattr(_render, name)
-    raise AttributeError(f"module 'smaga.render' has no attribute '{name}'")
+__all__, __getattr__ = lazy_exports(__name__, {
+    "_render": ("RenderOutput", "render"),
+})
+__all__ = ["RenderConfig", *__all__]

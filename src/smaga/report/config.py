@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from smaga.errors import SmagaError
+
 
 @dataclass
 class ReportConfig:
@@ -16,3 +18,15 @@ class ReportConfig:
     anim_fps: float = 10.0  # playback rate of the animated comparison
     error_gain: float = 4.0  # error panels show |render - gt| times this (clipped to 1)
     frame_height: int = 160  # frames are enlarged by an integer nearest-neighbour factor to about this height
+
+    def check(self) -> None:
+        """Raise SmagaError naming the field when a value is outside its domain (the stage reads every method's
+        renders before it would trip over one)."""
+        if not self.compare_split:
+            raise SmagaError("report.compare_split: empty; name a split, e.g. test_pose")
+        for key in ("stills", "anim_frames", "frame_height"):
+            if getattr(self, key) < 1:
+                raise SmagaError(f"report.{key}: {getattr(self, key)} < 1")
+        for key in ("anim_fps", "error_gain"):
+            if not getattr(self, key) > 0:
+                raise SmagaError(f"report.{key}: {getattr(self, key)} is not > 0")

@@ -16,7 +16,7 @@ import pandas as pd
 
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
-from smaga.evaluate.renders import MethodRenders
+from smaga.evaluate import MethodRenders
 from smaga.io.atomic import write_text
 from smaga.io.subject import PreparedSubject
 from smaga.report import media, paper, plots

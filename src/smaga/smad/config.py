@@ -17,6 +17,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from smaga.errors import SmagaError
+
+DEFORMERS = ("gnn", "mlp", "none")
+INTEGRATORS = ("semi_implicit", "explicit")
+
 
 @dataclass
 class ModelConfig:
@@ -96,3 +101,56 @@ class SmadConfig:
     model: ModelConfig = field(default_factory=ModelConfig)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
+
+    def check(self) -> None:
+        """Raise SmagaError naming the field when a value is outside its domain or switches contradict each
+        other (`config.validate` calls it at composition; the model calls it again on configs built in code)."""
+        if self.deformer not in DEFORMERS:
+            raise SmagaError(f"smad.deformer: '{self.deformer}' is not one of {', '.join(DEFORMERS)}")
+        if self.integrator not in INTEGRATORS:
+            raise SmagaError(f"smad.integrator: '{self.integrator}' is not one of {', '.join(INTEGRATORS)}")
+        if self.tau_v < 0:
+            raise SmagaError(f"smad.tau_v: {self.tau_v} < 0")
+        if self.adaptive_stiffness and not self.physics_reg:
+            raise SmagaError("smad.adaptive_stiffness: needs smad.physics_reg (A2 builds on A1)")
+        if self.edge_features and self.deformer != "gnn":
+            raise SmagaError(f"smad.edge_features: only the gnn deformer passes messages (deformer={self.deformer})")
+        if self.pin_damper and not self.physics_reg:
+            raise SmagaError("smad.pin_damper: integrates A1's pin spring and damper, needs smad.physics_reg")
+        if self.prior_forces and not self.pin_damper:
+            raise SmagaError("smad.prior_forces: integrates the rest of A1's prior on top of the pin-damper, "
+                             "needs smad.pin_damper")
+        if self.deformer == "none" and (self.physics_reg or self.tau_v):
+            raise SmagaError("smad.deformer=none (C0) has no dynamics: set physics_reg=false and tau_v=0")
+        if self.max_residual <= 0:
+            raise SmagaError(f"smad.max_residual: {self.max_residual} <= 0")
+        if self.iso_saturation < 0:
+            raise SmagaError(f"smad.iso_saturation: {self.iso_saturation} < 0")
+        # values the stage would only trip over minutes in (a shape error, an empty schedule, a log of zero)
+        if not self.method:
+            raise SmagaError("smad.method: empty; it names the folders models/<method>/ and data/renders/<s>/<method>/")
+        if self.bone_k < 1 or self.bone_sigma <= 0:
+            raise SmagaError(f"smad.bone_k, smad.bone_sigma: need bone_k >= 1 and bone_sigma > 0, got {self.bone_k},"
+                             f" {self.bone_sigma}")
+        m = self.model
+        for key, least in (("latent", 1), ("pose_window", 1), ("pose_latent", 1), ("latent_code", 1),
+                           ("mlp_layers", 0), ("steps", 0)):  # 0 hidden layers: a linear map; 0 steps: no messages
+            if getattr(m, key) < least:
+                raise SmagaError(f"smad.model.{key}: {getattr(m, key)} < {least}")
+        t = self.train
+        if t.iterations < 1:
+            raise SmagaError(f"smad.train.iterations: {t.iterations} < 1")
+        if not 0.0 <= t.warmup <= 1.0:
+            raise SmagaError(f"smad.train.warmup: {t.warmup} is not a share of the iterations in [0, 1]")
+        if not 1 <= t.window_start <= t.window_end:
+            raise SmagaError(f"smad.train.window_start, window_end: need 1 <= window_start <= window_end, got "
+                             f"{t.window_start}, {t.window_end}")
+        if not 0.0 <= t.window_ramp <= 1.0:
+            raise SmagaError(f"smad.train.window_ramp: {t.window_ramp} is not a share of the iterations in [0, 1]")
+        if not t.lr_decay > 0:
+            raise SmagaError(f"smad.train.lr_decay: {t.lr_decay} is not a ratio > 0")
+        if t.trajectory_knots < 0:
+            raise SmagaError(f"smad.train.trajectory_knots: {t.trajectory_knots} < 0 (0 = off)")
+        if t.checkpoint_every < 1 or t.log_every < 1:
+            raise SmagaError(f"smad.train.checkpoint_every, log_every: need >= 1, got {t.checkpoint_every}, "
+                             f"{t.log_every}")

@@ -12,7 +12,7 @@ from smaga.body.bone_weights import bone_weights
 from smaga.body.rotations import axis_angle_to_matrix
 from smaga.body.skeleton import forward_kinematics
 from smaga.errors import SmagaError
-from smaga.graph.build import Graph
+from smaga.graph import Graph
 from smaga.io.subject import Camera, PreparedSubject, Sequence
 from smaga.smad.config import SmadConfig
 from smaga.smad.driving import Driving, make_driving, node_positions, rest_positions, second_difference

@@ -14,8 +14,7 @@ from dataclasses import dataclass, fields, replace
 import torch
 from torch import Tensor, nn
 
-from smaga.errors import SmagaError
-from smaga.graph.build import Graph
+from smaga.graph import Graph
 from smaga.smad.config import SmadConfig
 from smaga.smad.driving import Driving, from_root, node_positions, node_rotations, to_root
 from smaga.smad.features import PoseEmbedding, pose_window, push_velocity
@@ -74,31 +73,6 @@ class NodeGaussians:
     colours: Tensor  # [M, 3] linear RGB of the SH degree-0 term
 
 
-def check_config(cfg: SmadConfig) -> None:
-    """Raise SmagaError naming the field when options contradict each other."""
-    if cfg.deformer not in ("gnn", "mlp", "none"):
-        raise SmagaError(f"smad.deformer: '{cfg.deformer}' is not one of gnn, mlp, none")
-    if cfg.integrator not in ("semi_implicit", "explicit"):
-        raise SmagaError(f"smad.integrator: '{cfg.integrator}' is not one of semi_implicit, explicit")
-    if cfg.tau_v < 0:
-        raise SmagaError(f"smad.tau_v: {cfg.tau_v} < 0")
-    if cfg.adaptive_stiffness and not cfg.physics_reg:
-        raise SmagaError("smad.adaptive_stiffness: needs smad.physics_reg (A2 builds on A1)")
-    if cfg.edge_features and cfg.deformer != "gnn":
-        raise SmagaError(f"smad.edge_features: only the gnn deformer passes messages (deformer={cfg.deformer})")
-    if cfg.pin_damper and not cfg.physics_reg:
-        raise SmagaError("smad.pin_damper: integrates A1's pin spring and damper, needs smad.physics_reg")
-    if cfg.prior_forces and not cfg.pin_damper:
-        raise SmagaError("smad.prior_forces: integrates the rest of A1's prior on top of the pin-damper, "
-                         "needs smad.pin_damper")
-    if cfg.deformer == "none" and (cfg.physics_reg or cfg.tau_v):
-        raise SmagaError("smad.deformer=none (C0) has no dynamics: set physics_reg=false and tau_v=0")
-    if cfg.max_residual <= 0:
-        raise SmagaError(f"smad.max_residual: {cfg.max_residual} <= 0")
-    if cfg.iso_saturation < 0:
-        raise SmagaError(f"smad.iso_saturation: {cfg.iso_saturation} < 0")
-
-
 def soft_cap(r: Tensor, max_norm: float) -> Tensor:
     """Rescale rows of r [M, 3] to norm max_norm * tanh(|r| / max_norm): identity at 0, never beyond the cap."""
     n = r.norm(dim=-1, keepdim=True)
@@ -112,7 +86,7 @@ class Smad(nn.Module):
     def __init__(self, cfg: SmadConfig, graph: Graph, x_rest: Tensor, init_weights: Tensor, stats: Stats,
                  generator: torch.Generator) -> None:
         super().__init__()
-        check_config(cfg)
+        cfg.check()
         self.cfg, self.stats = cfg, stats
         M, J = init_weights.shape
         assert x_rest.shape == (M, 3), f"x_rest {tuple(x_rest.shape)} != ({M}, 3)"

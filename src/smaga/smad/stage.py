@@ -17,14 +17,13 @@ import torch
 from omegaconf import OmegaConf
 
 from smaga.config import SmagaConfig
-from smaga.errors import SmagaError
-from smaga.graph.io import graph_path, load_graph
+from smaga.graph import graph_path, load_graph
 from smaga.io.atomic import atomic_file, write_text
 from smaga.io.subject import PreparedSubject
-from smaga.smad.data import build_model, camera_tensors, clip_of, load_targets
-from smaga.smad.simulator import Smad, check_config
+from smaga.smad.data import build_model
+from smaga.smad.simulator import Smad
 from smaga.smad.splits import render_splits
-from smaga.smad.train import TrainClip, Trainer, fit
+from smaga.smad.train import Trainer, fit, train_clips
 
 
 def _digest(*paths: Path) -> str:
@@ -42,30 +41,17 @@ def fingerprint(cfg: SmagaConfig, inputs: list[Path]) -> str:
     return hashlib.sha256(f"{smad}|{render}|{cfg.seed}|{_digest(*inputs)}".encode()).hexdigest()[:16]
 
 
-def train_clips(subject: PreparedSubject, device: str) -> list[TrainClip]:
-    split = subject.splits().get("train")
-    if split is None or not split.sequences:
-        raise SmagaError(f"{subject.root / 'splits.json'}: no train split")
-    cams = subject.cameras()
-    vm, K, w, h = camera_tensors(cams, split.cameras, device)
-    out = []
-    for seq in split.sequences:
-        clip = clip_of(subject, seq, device)
-        if clip.outputs != list(range(clip.first, clip.first + clip.drv.n_frames)):
-            raise SmagaError(f"{subject.root / 'splits.json'}: train sequence '{seq.name}' is not consecutive")
-        out.append(TrainClip(clip, load_targets(subject, split.cameras, clip), vm, K, w, h))
-    return out
-
-
 def save_model(path: Path, sim: Smad, cfg: SmagaConfig) -> None:
-    with atomic_file(path) as tmp:
+    # a file object: torch names the zip's inner folder "archive", not after the temporary file (its name
+    # holds the PID), so the bytes repeat run to run and `dvc repro` reproduces them
+    with atomic_file(path) as tmp, open(tmp, "wb") as f:
         torch.save({"model": sim.state_dict(), "stats": sim.stats.as_dict(),
-                    "smad": OmegaConf.to_container(OmegaConf.structured(cfg.smad))}, tmp)
+                    "smad": OmegaConf.to_container(OmegaConf.structured(cfg.smad))}, f)
 
 
 def run(cfg: SmagaConfig) -> None:
     start = time.perf_counter()
-    check_config(cfg.smad)
+    cfg.smad.check()  # again: a config built in code (dataclasses.replace, the tests) skips validate
     name, device = cfg.subject.name, cfg.device
     subject = PreparedSubject(cfg.paths.prepared(name))
     gpath = graph_path(cfg.paths, name)

@@ -13,8 +13,9 @@ from torch import Tensor
 
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_file
+from smaga.io.subject import PreparedSubject
 from smaga.smad.config import SmadConfig
-from smaga.smad.data import Clip
+from smaga.smad.data import Clip, camera_tensors, clip_of, load_targets
 from smaga.smad.features import random_walk_noise
 from smaga.smad.losses import damp_loss, iso_loss, regularisers, rgb_l1, total_loss
 from smaga.smad.render_nodes import render_frames
@@ -31,6 +32,22 @@ class TrainClip:
     Ks: Tensor  # [C, 3, 3]
     width: int
     height: int
+
+
+def train_clips(subject: PreparedSubject, device: str) -> list[TrainClip]:
+    """Every sequence of the subject's train split with its target frames and training cameras."""
+    split = subject.splits().get("train")
+    if split is None or not split.sequences:
+        raise SmagaError(f"{subject.root / 'splits.json'}: no train split")
+    cams = subject.cameras()
+    vm, K, w, h = camera_tensors(cams, split.cameras, device)
+    out = []
+    for seq in split.sequences:
+        clip = clip_of(subject, seq, device)
+        if clip.outputs != list(range(clip.first, clip.first + clip.drv.n_frames)):
+            raise SmagaError(f"{subject.root / 'splits.json'}: train sequence '{seq.name}' is not consecutive")
+        out.append(TrainClip(clip, load_targets(subject, split.cameras, clip), vm, K, w, h))
+    return out
 
 
 def warmup_iterations(cfg: SmadConfig) -> int:
@@ -171,8 +188,10 @@ class Trainer:
         self.iteration = int(sd["iteration"])
 
     def save(self, path: Path) -> None:
-        with atomic_file(path) as tmp:
-            torch.save(self.state_dict(), tmp)
+        # a file object: torch names the zip's inner folder "archive", not after the temporary file (its name
+        # holds the PID), so the bytes repeat run to run and `dvc repro` reproduces them
+        with atomic_file(path) as tmp, open(tmp, "wb") as f:
+            torch.save(self.state_dict(), f)
 
     def try_resume(self, path: Path) -> bool:
         """Load `path` if it is a checkpoint of this very run; a stale one (other config/input) is ignored."""

@@ -1,1 +1,2 @@
-"""The embedded benchmark: a skinned anny body driven by real mocap, a simulated garment, a mesh rasterizer."""
+"""The embedded benchmark: a skinned anny body driven by real mocap and a simulated garment, rendered by the
+ground-truth mesh rasterizer of `smaga.scene`."""

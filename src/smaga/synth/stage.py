@@ -18,12 +18,11 @@ from smaga.body import BodyModel, load_body
 from smaga.config import SmagaConfig
 from smaga.io.atomic import atomic_dir
 from smaga.io.subject import Camera, Poses, Sequence, Split, SubjectWriter
+from smaga.scene import SKIN_COLOR, Mesh, Texture, render_meshes
 from smaga.synth.cameras import frame_cameras
 from smaga.synth.contact_sheet import write_contact_sheet
 from smaga.synth.garment import Garment, make_garment
-from smaga.synth.raster import SKIN_COLOR, Mesh, render_meshes
 from smaga.synth.sequences import SimSequence, plan_clips, simulate_sequence, summary
-from smaga.synth.texture import Texture
 
 GARMENT_TEXTURE = Texture("checker", color_a=(0.80, 0.20, 0.15), color_b=(0.95, 0.85, 0.55), frequency=6.0)
 
