@@ -78,7 +78,7 @@ def test_the_sections_the_code_cites_exist():
     missing = []
     for f in [*(REPO / "src").rglob("*.py"), *(REPO / "conf").rglob("*.yaml")]:
         text = re.sub(r"\s+", " ", re.sub(r"\n\s*#\s*", " ", f.read_text()))  # comments joined across lines
-        for doc, section in re.findall(r"(docs/[\w/.-]+\.md),? \"([^\"]+?)\"", text):
+        for doc, section in re.findall(r"(docs/[\w/.-]+\.md),? \(?\"([^\"]+?)\"", text):
             page = REPO / doc
             if not page.is_file() or not any(h.startswith(section.lower()) or section.lower() in h
                                               for h in _headings(page)):

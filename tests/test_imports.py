@@ -101,3 +101,25 @@ def test_a_lazy_public_api_exports_what_its_type_checking_imports_name(package):
         assert getattr(pkg, name) is getattr(importlib.import_module(home), attr), f"smaga.{package}.{name}"
     with pytest.raises(AttributeError, match="no attribute"):
         getattr(pkg, "not_exported")
+
+
+def test_no_stage_reaches_another_stage_s_training_or_stage_module():
+    """A public name may live in a stage's training loop (the experiments retrain the 4D NeRF through it), but no
+    other stage imports one: a training loop is not a library."""
+    from tests.helpers.imports import lazy_homes
+
+    loops = ("stage", "train", "training")
+    found = []
+    for module in all_modules():
+        if package_of(module) not in stage_packages():
+            continue
+        for edge in edges(module, type_checking=True):
+            owner = package_of(edge.target)
+            if edge.kind != "import" or owner == package_of(module) or owner not in stage_packages():
+                continue
+            homes = lazy_homes(f"smaga.{owner}") if edge.target == f"smaga.{owner}" else {}
+            found += [f"{module} line {edge.line}: {name} from {homes[name]}" for name in edge.names
+                      if homes.get(name, "").rsplit(".", 1)[-1] in loops]
+            if edge.target.rsplit(".", 1)[-1] in loops:
+                found.append(f"{module} line {edge.line}: {edge.target}")
+    assert found == [], "\n".join(found)

@@ -16,7 +16,7 @@ Unlike the surface band (smaga.distill.depth), which keeps a voxel near *any* vi
 asks every view, which is what removes matter in front of the surface that one ray's depth put within the band.
 The same rays count the views in which a voxel lies more than `margin` behind the termination depth (hidden):
 matter hidden in nearly every view whose rays reach it is the inside of a fuzzy solid (`interior`).
-See docs/pgi.md ("Distillation", "Free-space carving").
+See docs/pgi.md, "Distillation", and docs/experiments/pgi-free-space-carving.md.
 """
 
 from __future__ import annotations

@@ -8,7 +8,7 @@ of them is one (coverage, precision) point of the PGI bar. This experiment gathe
 (clustering included), and scores each against the ground truth at the canonical frame. The frontier (the
 settings no other one beats on both figures) says whether any distillation of this model meets the bar, or
 whether the model itself is the limit. `smaga experiment pgi --frontier` runs it on the model trained through the
-ground-truth deformation. Nothing is written. See docs/pgi.md ("The distillation's frontier").
+ground-truth deformation. Nothing is written. See docs/experiments/pgi-distill-frontier.md.
 """
 
 from __future__ import annotations

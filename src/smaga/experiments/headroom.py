@@ -19,7 +19,7 @@ model's position to the ground truth's: how the PSNR grows as a deformer's error
 reports the median distance of the garment and body nodes from the ground-truth motion per split (mm).
 
 A node is a garment node when its nearest ground-truth vertex at the canonical frame is a garment vertex.
-Orientations are the model's in every mode. See docs/smad.md ("Headroom").
+Orientations are the model's in every mode. See docs/experiments/smad-headroom.md.
 """
 
 from __future__ import annotations

@@ -11,12 +11,12 @@ to the ground-truth motion of every training view but the canonical one (garment
 process as the baseline. Each row also scores the training objective's terms on the same fresh batches
 (`objective`: which deformation the objective prefers) and where its trained warp puts the ground-truth vertices
 (`warp_error`, as `smaga experiment warp`). Nothing is written: the models live in memory. With `--frontier`,
-each row's model is also swept through distill's rules (smaga.experiments.frontier). See docs/pgi.md ("The true
-deformation").
+each row's model is also swept through distill's rules (smaga.experiments.frontier). See
+docs/experiments/pgi-true-deformation.md.
 
 The `started` row of commit 0429a94 (fitted to the truth, then trained) went with the options it was measured
-with (`nerf4d.deform_lr`, `deform_start`), retired after that commit; its figures are in docs/pgi.md ("The swing,
-a minimum of its own").
+with (`nerf4d.deform_lr`, `deform_start`), retired after that commit; its figures are in
+docs/experiments/pgi-swing-minimum.md.
 """
 
 from __future__ import annotations

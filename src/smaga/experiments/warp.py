@@ -6,7 +6,7 @@ vertex at every frame) are carried into canonical space as the NeRF carries its 
 the learned residual) and compared with the same vertices at the canonical frame. A third row fits a fresh
 residual of the checkpoint's own form (`deform_res`, its time slices) directly to the ground truth on the other
 training views, with the nerf4d's offset smoothness weights, and scores it on the held-out ones: what the residual
-could carry if the images taught it the swing. See docs/pgi.md ("What the residual learns").
+could carry if the images taught it the swing. See docs/experiments/pgi-residual-capacity.md.
 """
 
 from __future__ import annotations
