@@ -122,6 +122,38 @@ stages:
           persist: true
       - ${paths.root}/data/renders/${subject.name}/${smad.method}
 
+  train_c0:
+    # C0, the control that isolates the deformer: PGI's Gaussians driven by the skeleton alone (conf/smad/c0.yaml
+    # over the params' smad), trained and rendered like SMAD
+    cmd: smaga train-smad --params params.yaml smad=c0
+    deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
+      - src/smaga/runtime.py
+      - src/smaga/paths.py
+      - src/smaga/smad
+      - src/smaga/graph/__init__.py
+      - src/smaga/graph/build.py
+      - src/smaga/graph/io.py
+      - src/smaga/render
+      - src/smaga/body
+      - src/smaga/io
+      - ${paths.root}/data/prepared/${subject.name}
+      - ${paths.root}/data/graph/${subject.name}
+      - conf/smad/c0.yaml
+    params:
+      - seed
+      - device
+      - threads
+      - subject.name
+      - smad
+      - render
+    outs:
+      - ${paths.root}/models/smad_c0/${subject.name}:
+          persist: true
+      - ${paths.root}/data/renders/${subject.name}/smad_c0
+
   train_lbs:
     cmd: smaga train-lbs --params params.yaml
     deps:
@@ -172,6 +204,7 @@ stages:
         - evaluate.ssim
         - evaluate.lpips_proxy
         - evaluate.motion
+        - evaluate.tracking_k
       outs:
         - ${paths.root}/reports/metrics/${subject.name}/${item}.frames.csv:
             cache: false

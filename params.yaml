@@ -30,24 +30,33 @@ subject:
     preroll: 2.0
   motion:
     train:
-    - dance_a
     - walk
+    - run
+    - jump
+    - kick
+    - punch
+    - dance_a
     test_pose:
     - dance_b
+    - spin
     ood:
     - spinkick
     ood_speed: 1.0
 synth:
-  resolution: 128
-  ssaa: 3
+  resolution: 256
+  ssaa: 2
   fps: 30.0
-  max_frames_per_clip: 60
-  settle_frames: 15
+  max_frames_per_clip: 150
+  settle_frames: 6
   blend_frames: 10
   substeps: 8
   n_test_views: 3
-  test_view_stride: 4
+  test_view_stride: 8
   margin: 0.06
+  augment_speeds:
+  - 0.8
+  augment_mirror: false
+  remove_drift: true
   garment_rings: 24
   garment_segments: 64
   rig: cmu_mb
@@ -69,7 +78,7 @@ extract:
   camera_height: 1.0
   crop: true
   crop_margin: 0.1
-  resolution: 128
+  resolution: 256
   mask:
     method: auto
     path: ''
@@ -257,6 +266,7 @@ evaluate:
   methods:
   - smad
   - lbs
+  - smad_c0
   splits:
   - train
   - test_pose
@@ -278,6 +288,7 @@ evaluate:
     c: 0.0026
   motion:
     spike_factor: 2.0
+  tracking_k: 4
 report:
   subjects: []
   compare_split: test_pose
@@ -423,11 +434,16 @@ presets:
       motion:
         train:
         - walk
+        - run
+        - jump
+        - kick
+        - punch
         - dance_a
         test_pose:
         - dance_b
+        - spin
         ood:
-        - run
+        - spinkick
         ood_speed: 1.0
     dress:
       name: dress
@@ -454,10 +470,15 @@ presets:
         preroll: 2.0
       motion:
         train:
-        - dance_a
-        - dance_b
-        test_pose:
         - walk
+        - run
+        - jump
+        - kick
+        - punch
+        - dance_a
+        test_pose:
+        - dance_b
+        - spin
         ood:
         - spinkick
         ood_speed: 1.0
@@ -486,10 +507,15 @@ presets:
         preroll: 2.0
       motion:
         train:
-        - dance_a
         - walk
+        - run
+        - jump
+        - kick
+        - punch
+        - dance_a
         test_pose:
         - dance_b
+        - spin
         ood:
         - spinkick
         ood_speed: 1.0

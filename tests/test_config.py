@@ -38,7 +38,7 @@ def test_every_group_option_composes():
 
 def test_profiles_scale_the_stages():
     tiny, default = compose(["profile=tiny"]), compose([])
-    assert tiny.synth.resolution < default.synth.resolution == 128
+    assert tiny.synth.resolution < default.synth.resolution == 256
 
 
 @pytest.mark.parametrize(
@@ -116,6 +116,19 @@ def test_load_params_validates(tmp_path):
     with pytest.raises(ConfigError, match="n_test_viewz"):
         load_params(bad)
     assert load_params(REPO / "params.yaml", ["synth.resolution=64"]).synth.resolution == 64
+
+
+@pytest.mark.parametrize("option", sorted(p.stem for p in (conf_dir() / "smad").glob("*.yaml") if p.stem != "default"))
+def test_a_group_option_over_params_is_hydra_s_composition(option):
+    """`smaga train-smad --params params.yaml smad=c0` (the main pipeline's C0 stage) composes what Hydra does."""
+    assert load_params(REPO / "params.yaml", [f"smad={option}"]) == compose([f"smad={option}"])
+
+
+def test_a_group_option_over_params_keeps_the_params_edits():
+    cfg = load_params(REPO / "params.yaml", ["smad=c0", "smad.train.iterations=7"])
+    assert cfg.smad.deformer == "none" and cfg.smad.train.iterations == 7
+    with pytest.raises(ConfigError, match=r"conf/smad/c9.yaml: no option 'c9' of group 'smad'"):
+        load_params(REPO / "params.yaml", ["smad=c9"])
 
 
 def test_cli_reports_bad_config_in_one_line():

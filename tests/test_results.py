@@ -18,16 +18,16 @@ README = f"# smaga\n\nintro\n\n{BEGIN}\nold table\n{END}\n\nafter\n"
 
 
 def _split(psnr: float, garment: float, ssim: float, proxy: float, error: float) -> dict:
-    return {"n_images": 12, "psnr": psnr, "psnr_garment": garment, "ssim": ssim, "lpips_proxy": proxy,
-            "garment_error_mm": error, "body_error_mm": 3.0}
+    return {"n_images": 12, "psnr": psnr, "psnr_person": psnr - 10, "psnr_garment": garment, "ssim": ssim,
+            "lpips_proxy": proxy, "garment_error_mm": error, "garment_tracking_mm": error + 10, "body_error_mm": 3.0}
 
 
-def _write_metrics(root, c0: bool = False) -> None:
+def _write_metrics(root) -> None:
     metrics = root / "reports" / "metrics" / SUBJECT
     metrics.mkdir(parents=True)
     for method, split in (("smad", _split(31.04, 16.62, 0.9512, 0.00571, 25.94)),
-                          ("lbs", _split(31.071, 16.2, 0.95, 0.0056, 48.26))) + (
-            (("smad_c0", _split(30.5, 15.0, 0.94, 0.006, 50.0)),) if c0 else ()):
+                          ("lbs", _split(31.071, 16.2, 0.95, 0.0056, 48.26)),
+                          ("smad_c0", _split(30.5, 15.0, 0.94, 0.006, 50.0))):
         (metrics / f"{method}.json").write_text(json.dumps({"train": split, "test_pose": split, "protocol": {}}))
     canonical = root / "data" / "canonical" / SUBJECT
     canonical.mkdir(parents=True)
@@ -53,18 +53,22 @@ def test_the_table_holds_the_metrics_and_check_fails_on_a_stale_readme(tmp_path,
     assert text.startswith("# smaga\n\nintro\n\n" + BEGIN + "\n") and text.endswith(END + "\n\nafter\n")
     assert "old table" not in text and str(tmp_path) not in text  # the files are named relative to paths.root
     rows = [line for line in text.splitlines() if line.startswith("| ")]
-    assert rows[0] == "| method | PSNR | PSNR, garment pixels | SSIM | LPIPS-proxy | garment 3D error |"
-    assert rows[1] == "| SMAD (`train-smad`, on PGI's Gaussians) | 31.04 dB | 16.62 dB | 0.9512 | 0.0057 | 25.9 mm |"
-    assert rows[2] == "| LBS baseline (`train-lbs`) | 31.07 dB | 16.20 dB | 0.9500 | 0.0056 | 48.3 mm |"
-    assert len(rows) == 3, "smad_c0 appears only when its file exists"
+    assert rows[0] == ("| method | PSNR | PSNR, person pixels | PSNR, garment pixels | SSIM | LPIPS-proxy | "
+                       "garment coverage error | garment tracking error |")
+    assert rows[1] == ("| SMAD (`train-smad`, on PGI's Gaussians) | 31.04 dB | 21.04 dB | 16.62 dB | 0.9512 | 0.0057 "
+                       "| 25.9 mm | 35.9 mm |")
+    assert rows[2].startswith("| C0: ") and "30.50 dB" in rows[2]  # evaluate.methods' order, C0 beside SMAD
+    assert rows[3] == ("| LBS baseline (`train-lbs`) | 31.07 dB | 21.07 dB | 16.20 dB | 0.9500 | 0.0056 | 48.3 mm "
+                       "| 58.3 mm |")
+    assert len(rows) == 4
     assert ("PGI (`distill`, data/canonical/skirt_long/pgi_metrics.json): garment coverage 0.936, precision 0.874,"
             " silhouette IoU 0.912.") in text
     _run(tmp_path, "--check")  # now current
     assert "matches" in capsys.readouterr().out
 
 
-def test_an_optional_method_and_a_missing_value_and_the_lock(tmp_path):
-    _write_metrics(tmp_path, c0=True)
+def test_a_missing_value_and_the_lock(tmp_path):
+    _write_metrics(tmp_path)
     path = tmp_path / "reports" / "metrics" / SUBJECT / "lbs.json"
     doc = json.loads(path.read_text())
     del doc["test_pose"]["psnr_garment"]
@@ -73,8 +77,7 @@ def test_an_optional_method_and_a_missing_value_and_the_lock(tmp_path):
     (tmp_path / "README.md").write_text(README)
     _run(tmp_path)
     rows = [line for line in (tmp_path / "README.md").read_text().splitlines() if line.startswith("| ")]
-    assert rows[2] == "| LBS baseline (`train-lbs`) | 31.07 dB | — | — | 0.0056 | 48.3 mm |"
-    assert rows[3].startswith("| C0: ") and "30.50 dB" in rows[3]
+    assert rows[3] == "| LBS baseline (`train-lbs`) | 31.07 dB | 21.07 dB | — | — | 0.0056 | 48.3 mm | 58.3 mm |"
     # a file dvc.lock records must be the locked output
     md5 = hashlib.md5(path.read_bytes()).hexdigest()
     lock = {"schema": "2.0", "stages": {"evaluate@lbs": {"outs": [
@@ -89,6 +92,7 @@ def test_an_optional_method_and_a_missing_value_and_the_lock(tmp_path):
 
 @pytest.mark.parametrize("broken, message", [
     ("reports/metrics/skirt_long/lbs.json", r"reports/metrics/skirt_long/lbs.json: missing"),
+    ("reports/metrics/skirt_long/smad_c0.json", r"reports/metrics/skirt_long/smad_c0.json: missing"),
     ("data/canonical/skirt_long/pgi_metrics.json", r"pgi_metrics.json: missing"),
     ("markers", r"README.md: needs one `<!-- results:begin -->` line"),
 ])

@@ -1,5 +1,6 @@
 # Scoring of the renders (schema and field docs: smaga.evaluate.config.EvaluateConfig; docs/evaluation.md).
-methods: [smad, lbs]
+# smad first, lbs second: the report's spike comparison and the presets' gain bar read SMAD against LBS
+methods: [smad, lbs, smad_c0]
 splits: [train, test_pose, test_view, ood]
 mask_mode: full
 background: black
@@ -17,3 +18,4 @@ lpips_proxy:
   c: 0.0026
 motion:
   spike_factor: 2.0
+tracking_k: 4

@@ -1,4 +1,4 @@
 # @package _global_
-# 2-core CPU, 128x128: what `make run` uses.
+# 2-core CPU, 256x256: what `make run` uses.
 profile:
   name: default

@@ -7,8 +7,9 @@ synth:
   resolution: 512
   ssaa: 2
   max_frames_per_clip: 300
-  settle_frames: 30
+  settle_frames: 10
   blend_frames: 15
+  augment_mirror: true
 lbs:
   gaussians: {n_init: 50000, max_gaussians: 200000}
   skinning: {grid_resolution: 64}

@@ -11,6 +11,7 @@ synth:
   substeps: 4
   n_test_views: 3
   test_view_stride: 4
+  augment_speeds: []
   garment_rings: 6
   garment_segments: 16
 lbs:

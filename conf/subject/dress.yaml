@@ -16,7 +16,8 @@ garment:
   thickness: 0.008
   preroll: 2.0
 motion:
-  train: [dance_a, dance_b]
-  test_pose: [walk]
+  # six clips for training (with synth.augment_speeds' retimed copies); test_pose and ood in no form among them
+  train: [walk, run, jump, kick, punch, dance_a]
+  test_pose: [dance_b, spin]
   ood: [spinkick]
   ood_speed: 1.0

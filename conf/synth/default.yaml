@@ -1,14 +1,18 @@
-# The benchmark generator (schema: smaga.synth.config.SynthConfig); profiles scale it.
-resolution: 128
-ssaa: 3
+# The benchmark generator (schema: smaga.synth.config.SynthConfig); profiles scale it. docs/benchmark.md
+# gives the reason for each size.
+resolution: 256
+ssaa: 2
 fps: 30.0
-max_frames_per_clip: 60
-settle_frames: 15
+max_frames_per_clip: 150
+settle_frames: 6
 blend_frames: 10
 substeps: 8
 n_test_views: 3
-test_view_stride: 4
+test_view_stride: 8
 margin: 0.06
+augment_speeds: [0.8]
+augment_mirror: false
+remove_drift: true
 garment_rings: 24
 garment_segments: 64
 rig: cmu_mb

@@ -141,6 +141,40 @@ stages:
             persist: true
         - ${paths.root}/data/renders/${key}/${smad.method}
 
+  train_c0:
+    # C0 beside SMAD (conf/smad/c0.yaml over the params' smad), as in the main pipeline
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga train-smad --params params.yaml smad=c0 --preset ${key}
+      deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
+        - src/smaga/runtime.py
+        - src/smaga/paths.py
+        - src/smaga/smad
+        - src/smaga/graph/__init__.py
+        - src/smaga/graph/build.py
+        - src/smaga/graph/io.py
+        - src/smaga/render
+        - src/smaga/body
+        - src/smaga/io
+        - ${paths.root}/data/prepared/${key}
+        - ${paths.root}/data/graph/${key}
+        - conf/smad/c0.yaml
+      params:
+        - seed
+        - device
+        - threads
+        - presets.subjects.${key}.name
+        - smad
+        - render
+      outs:
+        - ${paths.root}/models/smad_c0/${key}:
+            persist: true
+        - ${paths.root}/data/renders/${key}/smad_c0
+
   train_lbs:
     foreach: ${presets.subjects}
     do:
@@ -197,6 +231,7 @@ stages:
         - evaluate.ssim
         - evaluate.lpips_proxy
         - evaluate.motion
+        - evaluate.tracking_k
       outs:
         - ${paths.root}/reports/metrics/${key}
 
@@ -210,6 +245,7 @@ stages:
       - src/smaga/runtime.py
       - src/smaga/presets
       - src/smaga/io
+      - ${paths.root}/data/prepared
       - ${paths.root}/data/canonical
       - ${paths.root}/models/nerf4d
       - ${paths.root}/models/${smad.method}

@@ -89,6 +89,10 @@ def validate(cfg: DictConfig | dict[str, Any], source: str = "config") -> SmagaC
     assert isinstance(obj, SmagaConfig)
     check_groups(obj, source)
     for key, preset in obj.presets.subjects.items():  # the name is the folder every stage writes under
+        try:
+            preset.check()
+        except SmagaError as err:
+            raise ConfigError(f"{source}: key 'presets.subjects.{key}': {err}") from None
         if preset.name != key:
             raise ConfigError(f"{source}: key 'presets.subjects.{key}': subject name '{preset.name}' differs from"
                               f" its preset key '{key}'")
@@ -135,14 +139,18 @@ def compose(overrides: list[str] | tuple[str, ...] = ()) -> SmagaConfig:
 
 def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
                 preset: str | None = None) -> SmagaConfig:
-    """Read a composed params file (what `dvc repro` runs stages from), apply dotted overrides, validate.
+    """Read a composed params file (what `dvc repro` runs stages from), apply overrides, validate.
 
     preset: a key of `presets.subjects` whose subject config replaces `subject` before the overrides apply
     (the preset pipeline, pipelines/presets/dvc.yaml).
+    overrides: dotted `key=value`s, or `group=option` (as Hydra's): conf/<group>/<option>.yaml merged over the
+    params' group, so a variant (`smad=c0`) keeps every edit made to the params (`dvc exp run -S ...`).
     """
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"{path}: params file not found (run `make params`)")
+    groups = [o for o in overrides if "." not in o.split("=", 1)[0] and (conf_dir() / o.split("=", 1)[0]).is_dir()]
+    dotted = [o for o in overrides if o not in groups]
     try:
         raw = OmegaConf.load(path)
         if preset is not None:
@@ -151,8 +159,24 @@ def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
                 raise ConfigError(f"{path}: no preset '{preset}' under presets.subjects"
                                   f" (known: {', '.join(known) or 'none'})")
             raw.subject = raw.presets.subjects[preset]
-        if overrides:
-            raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(list(overrides)))
+        for override in groups:
+            group, option = override.split("=", 1)
+            raw[group] = OmegaConf.merge(raw[group], _group_option(group, option))
+        if dotted:
+            raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(dotted))
     except OmegaConfBaseException as err:
         raise ConfigError(f"{path}: {str(err).splitlines()[0]}") from None
     return validate(raw, source=str(path))
+
+
+def _group_option(group: str, option: str) -> DictConfig:
+    """conf/<group>/<option>.yaml without its defaults list: the keys it sets over the group's default."""
+    file = conf_dir() / group / f"{option}.yaml"
+    if not file.is_file():
+        known = sorted(p.stem for p in file.parent.glob("*.yaml"))
+        raise ConfigError(f"{file}: no option '{option}' of group '{group}' (known: {', '.join(known)})")
+    doc = OmegaConf.load(file)
+    defaults = list(doc.pop("defaults", []))
+    if any(d not in ("default", "_self_") for d in defaults):
+        raise ConfigError(f"{file}: defaults {defaults}: a params override takes an option over 'default' only")
+    return doc

@@ -1,8 +1,8 @@
 """`smaga results [--check]`: the README's results table, written from the committed metrics files.
 
 Reads, for the subject of the params file (`subject.name`, under `paths.root`):
-  reports/metrics/<subject>/<method>.json   `smaga evaluate`'s figures of smad and lbs (and smad_c0, the C0
-                                            variant `smad=c0`, when its file is there): its `test_pose` split
+  reports/metrics/<subject>/<method>.json   `smaga evaluate`'s figures of every method of `evaluate.methods`
+                                            (smad, lbs, smad_c0): its `test_pose` split
   data/canonical/<subject>/pgi_metrics.json `smaga distill`'s PGI figures at the canonical frame
 and writes the table between the README's `<!-- results:begin -->` and `<!-- results:end -->` lines. Where
 dvc.lock records a file's md5, the file must be that output, so the table is always the locked run's.
@@ -26,19 +26,21 @@ from smaga.paths import PathsConfig
 
 BEGIN, END = "<!-- results:begin -->", "<!-- results:end -->"
 SPLIT = "test_pose"  # the split the paper's headline numbers are on (new poses of the training views)
-# method folder -> its row label; the optional ones appear when their metrics file exists
+# method folder -> its row label (another method of evaluate.methods shows under its folder name)
 METHODS = {
     "smad": "SMAD (`train-smad`, on PGI's Gaussians)",
+    "smad_c0": "C0: PGI's Gaussians driven by the skeleton only (`train_c0`, `smad=c0`)",
     "lbs": "LBS baseline (`train-lbs`)",
 }
-OPTIONAL = {"smad_c0": "C0: the nodes driven by the skeleton only (`smad=c0`)"}
 # metrics-JSON key -> (column, format); the definitions are docs/evaluation.md's
 COLUMNS = {
     "psnr": ("PSNR", "{:.2f} dB"),
+    "psnr_person": ("PSNR, person pixels", "{:.2f} dB"),
     "psnr_garment": ("PSNR, garment pixels", "{:.2f} dB"),
     "ssim": ("SSIM", "{:.4f}"),
     "lpips_proxy": ("LPIPS-proxy", "{:.4f}"),
-    "garment_error_mm": ("garment 3D error", "{:.1f} mm"),
+    "garment_error_mm": ("garment coverage error", "{:.1f} mm"),
+    "garment_tracking_mm": ("garment tracking error", "{:.1f} mm"),
 }
 # pgi_metrics.json key -> its name in the PGI line
 PGI = {"coverage_gaussians": "garment coverage", "precision_gaussians": "precision", "silhouette_iou": "silhouette IoU"}
@@ -84,12 +86,13 @@ def locked_md5(lock: Path) -> dict[Path, str]:
     return out
 
 
-def block(paths: PathsConfig, subject: str, locked: dict[Path, str] | None = None) -> str:
+def block(paths: PathsConfig, subject: str, methods: list[str], locked: dict[Path, str] | None = None) -> str:
     """The lines between the markers: the methods' table on SPLIT and the PGI line, from the files."""
     locked = locked or {}
     shown = PathsConfig(root=".")  # the files as the README names them: relative to paths.root
     metrics = paths.reports() / "metrics" / subject
-    methods = dict(METHODS) | {m: label for m, label in OPTIONAL.items() if (metrics / f"{m}.json").is_file()}
+    ordered = [m for m in METHODS if m in methods] + [m for m in methods if m not in METHODS]
+    methods = {m: METHODS.get(m, f"`{m}`") for m in ordered}
     lines = [
         "| method | " + " | ".join(col for col, _ in COLUMNS.values()) + " |",
         "|---" * (len(COLUMNS) + 1) + "|",
@@ -147,7 +150,8 @@ def main(argv: list[str]) -> None:
     if not readme.is_file():
         raise SmagaError(f"{readme}: not found")
     text = readme.read_text()
-    new = replace_block(text, block(cfg.paths, cfg.subject.name, locked_md5(Path(args.lock))), str(readme))
+    body = block(cfg.paths, cfg.subject.name, cfg.evaluate.methods, locked_md5(Path(args.lock)))
+    new = replace_block(text, body, str(readme))
     if args.check:
         if new != text:
             raise SmagaError(f"{readme}: the results table differs from the committed metrics; run `smaga results`")

@@ -64,3 +64,39 @@ def test_rest_prefix_needs_uniform_clip():
     m = _spin_about_z(np.array([0.0, 0.1, 0.5]), rate=1.0)
     with pytest.raises(SmagaError, match="resample first"):
         with_rest_prefix(m, 3, 2)
+
+
+def test_remove_drift_keeps_accelerations_and_the_first_frame(walk):
+    from smaga.body.motion import remove_drift
+
+    still = remove_drift(walk)
+    np.testing.assert_allclose(np.diff(still.transl, 2, axis=0), np.diff(walk.transl, 2, axis=0), atol=1e-5)
+    np.testing.assert_allclose(still.transl[0], walk.transl[0], atol=1e-6)
+    np.testing.assert_array_equal(still.rotations, walk.rotations)
+    assert np.linalg.norm(walk.transl[-1, :2] - walk.transl[0, :2]) > 1.0  # the walk covers a metre
+    velocity = np.polyfit(still.times, still.transl[:, :2], 1)[0]
+    np.testing.assert_allclose(velocity, 0.0, atol=1e-5)
+    assert np.abs(still.transl[:, 2] - walk.transl[:, 2]).max() == 0.0  # height untouched
+
+
+def test_mirror_reflects_the_posed_joints_through_the_sagittal_plane(body, walk):
+    from smaga.body.motion import mirror, mirror_partners
+
+    partners = mirror_partners(body.joint_names)
+    assert body.joint_names[partners[body.joint_names.index("LHipJoint")]] == "RHipJoint"
+    assert partners[body.joint_names.index("Spine")] == body.joint_names.index("Spine")
+    flip = np.array([-1.0, 1.0, 1.0])
+    np.testing.assert_allclose(body.rest_joints[partners] * flip, body.rest_joints, atol=2e-3)  # a symmetric rig
+    clip = walk.cut(12)
+    posed, mirrored = pose_body(body, clip), pose_body(body, mirror(clip))
+    np.testing.assert_allclose(mirrored.joints, posed.joints[:, partners] * flip, atol=5e-3)
+    twice = mirror(mirror(clip))
+    np.testing.assert_allclose(twice.rotations, clip.rotations, atol=0)
+    np.testing.assert_allclose(twice.transl, clip.transl, atol=0)
+
+
+def test_mirror_names_a_joint_without_partner():
+    from smaga.body.motion import mirror_partners
+
+    with pytest.raises(SmagaError, match="'LeftEye' has no partner 'RightEye'"):
+        mirror_partners(["Hips", "LeftEye"])

@@ -28,6 +28,8 @@ def test_metrics_respond_to_the_perturbation(evaluated):
     for split in ("train", "test_pose", "test_view", "ood"):
         s, b = smad[split], lbs[split]
         assert s["psnr"] == pytest.approx(100.0) and b["psnr"] < 40  # exact copy vs blurred and late
+        assert s["psnr_person"] == pytest.approx(100.0)
+        assert b["psnr_person"] < b["psnr"] - 3  # the black background no longer dilutes the error
         assert s["ssim"] == pytest.approx(1.0) and b["ssim"] < s["ssim"]
         assert s["lpips_proxy"] == pytest.approx(0.0, abs=1e-12) and b["lpips_proxy"] > 0
         assert s["motion_error"] == 0.0 and b["motion_error"] > 0 and b["motion_error_p95"] >= b["motion_error"]
@@ -50,13 +52,44 @@ def test_per_frame_tables(evaluated, ball_subject):
     frames = pd.read_csv(evaluated / "reports" / "metrics" / "ball" / "lbs.frames.csv")
     n_images = sum(len(s["cameras"]) * sum(len(q["frames"]) for q in s["sequences"]) for s in splits.values())
     assert len(frames) == n_images
-    assert list(frames.columns) == ["split", "sequence", "cam", "t", "psnr", "ssim", "lpips_proxy", "motion_error"]
+    assert list(frames.columns) == ["split", "sequence", "cam", "t", "scored", "psnr", "psnr_person", "ssim",
+                                    "lpips_proxy", "motion_error"]
     # the first frame of every sequence has no predecessor: exactly those rows have no motion error
     n_sequences = sum(len(s["cameras"]) * len(s["sequences"]) for s in splits.values())
     assert frames["motion_error"].isna().sum() == n_sequences
     geometry = pd.read_csv(evaluated / "reports" / "metrics" / "ball" / "lbs.geometry.csv")
     assert len(geometry) == sum(sum(len(q["frames"]) for q in s["sequences"]) for s in splits.values())
     assert (geometry["body_error_mm"] > 0).all()
+    assert frames["scored"].all() and geometry["scored"].all()  # the ball's splits.json marks none unscored
+
+
+def test_tracking_sees_following_not_covering(evaluated):
+    smad, lbs = _metrics(evaluated, "smad"), _metrics(evaluated, "lbs")
+    for split in ("train", "test_pose", "ood"):
+        # lbs's centres are the truth shifted by 5 cm: poor coverage, perfect following
+        assert lbs[split]["garment_error_mm"] > 10 and lbs[split]["garment_tracking_mm"] == pytest.approx(0, abs=1e-3)
+        assert smad[split]["body_tracking_mm"] == pytest.approx(0, abs=1e-3)
+
+
+def test_frozen_centres_track_badly_and_unscored_frames_leave_the_means(ball_subject, tmp_path):
+    root = make_workspace(ball_subject, tmp_path, {"smad": (exact, 0.0)})
+    renders = root / "data" / "renders" / "ball" / "smad" / "test_pose"
+    centres = np.load(renders / "centres.npy")
+    np.save(renders / "centres.npy", np.broadcast_to(centres[:1], centres.shape).copy())  # frozen at frame 0
+    run_stage("evaluate", config(root, "evaluate.methods=[smad]"))
+    frozen = _metrics(root, "smad")["test_pose"]
+    assert frozen["garment_tracking_mm"] > 1 and frozen["body_tracking_mm"] > 1
+    splits_path = root / "data" / "prepared" / "ball" / "splits.json"
+    splits = json.loads(splits_path.read_text())
+    seq = splits["test_pose"]["sequences"][0]
+    seq["unscored"] = seq["frames"][:2]
+    splits_path.write_text(json.dumps(splits))
+    run_stage("evaluate", config(root, "evaluate.methods=[smad]"))
+    scored = _metrics(root, "smad")["test_pose"]
+    assert scored["n_images"] == frozen["n_images"] - 2 * len(splits["test_pose"]["cameras"])
+    geometry = pd.read_csv(root / "reports" / "metrics" / "ball" / "smad.geometry.csv")
+    rows = geometry[(geometry["split"] == "test_pose") & geometry["scored"]]
+    assert scored["garment_tracking_mm"] == pytest.approx(rows["garment_tracking_mm"].mean())
 
 
 def test_deterministic(evaluated):

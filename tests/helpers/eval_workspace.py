@@ -56,4 +56,5 @@ def config(root: Path, *overrides: str) -> SmagaConfig:
     return compose(["profile=tiny", f"paths.root={root}", "subject.name=ball", *overrides])
 
 
-STANDARD = {"smad": (exact, 0.0), "lbs": (lagged_blurred, 0.05)}
+# every method of evaluate.methods (smad, lbs, smad_c0); C0 as late and blurred as LBS, its centres half as far off
+STANDARD = {"smad": (exact, 0.0), "lbs": (lagged_blurred, 0.05), "smad_c0": (lagged_blurred, 0.025)}

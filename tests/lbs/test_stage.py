@@ -91,3 +91,14 @@ def test_missing_template_faces_is_reported(ball_subject: Path, tmp_path: Path):
 def test_bad_config_value_is_reported(tmp_path: Path):
     with pytest.raises(SmagaError, match="lbs.skinning.mode"):
         run_stage("train-lbs", _cfg(tmp_path, "lbs.skinning.mode=nearst"))
+
+
+def test_a_finished_checkpoint_is_not_resumed_on_changed_frames(trained: Path, tmp_path: Path):
+    root = tmp_path / "ws"
+    shutil.copytree(trained, root, symlinks=True)
+    run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
+    assert json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())["resumed_from_checkpoint"]
+    frame = next((root / "data" / "prepared" / "ball" / "frames" / "cam00").iterdir())
+    frame.write_bytes(next(p for p in frame.parent.iterdir() if p != frame).read_bytes())  # other pixels
+    run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
+    assert not json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())["resumed_from_checkpoint"]

@@ -20,8 +20,14 @@ def _write(path: Path, doc: dict) -> None:
 
 
 def _subject(root: Path, name: str, pgi: tuple[float, float, float, float], psnr: tuple[float, float],
-             lpips: tuple[float, float], garment: tuple[float, float], train_s: float = 500.0) -> None:
+             lpips: tuple[float, float], garment: tuple[float, float], train_s: float = 500.0,
+             mask_height: float = 0.8) -> None:
     cov, prec, iou, secs = pgi
+    _write(root / "data" / "prepared" / name / "meta.json", {"benchmark": {
+        "train_mask_height_min": mask_height, "train_mask_height_mean": mask_height + 0.05,
+        "scored_frames": {"train": 617, "test_pose": 209, "ood": 39},
+        "clips": {"train": ["walk", "run", "jump", "kick", "punch", "dance_a"], "test_pose": ["dance_b", "spin"],
+                  "ood": ["spinkick"]}}})
     _write(root / "data" / "canonical" / name / "pgi_metrics.json",
            {"coverage_gaussians": cov, "coverage_template": 0.2, "precision_gaussians": prec, "silhouette_iou": iou,
             "n_gaussians": 1000})
@@ -39,7 +45,7 @@ def cfg(tmp_path):
     c.presets.subjects = {"tight": compose(["subject=tight"]).subject}
     # the main subject meets every bar; the tight control meets none
     _subject(tmp_path, "skirt_long", (0.96, 0.91, 0.95, 300.0), (32.4, 31.0), (0.004, 0.005), (20.0, 40.0))
-    _subject(tmp_path, "tight", (0.80, 0.70, 0.85, 500.0), (30.0, 31.0), (0.006, 0.005), (30.0, 20.0), 1300.0)
+    _subject(tmp_path, "tight", (0.80, 0.70, 0.85, 500.0), (30.0, 31.0), (0.006, 0.005), (30.0, 20.0), 1300.0, 0.5)
     return c
 
 
@@ -51,6 +57,10 @@ def test_tables_hold_every_subject_and_judge_the_bars(cfg):
     assert pgi.loc["skirt_long", "coverage"] == 0.96 and pgi.loc["tight", "nerf4d_seconds"] == 500.0
     for bar in ("coverage", "precision", "silhouette_iou", "nerf4d_seconds"):
         assert pgi.loc["skirt_long", f"{bar}_met"] and not pgi.loc["tight", f"{bar}_met"], bar
+    bench = pd.read_csv(out / "benchmark.csv").set_index("subject")
+    assert bench.loc["skirt_long", "train_scored_frames"] == 617 and bench.loc["tight", "train_clips"] == 6
+    assert bench.loc["skirt_long", "train_mask_height_min_met"] and not bench.loc["tight", "train_mask_height_min_met"]
+    assert bench.loc["tight", "test_pose_scored_frames_met"]
     methods = pd.read_csv(out / "methods.csv").set_index(["subject", "split"])
     main, tight = methods.loc[("skirt_long", "test_pose")], methods.loc[("tight", "test_pose")]
     assert main["psnr_gain"] == pytest.approx(1.4) and main["bar_met"] and not main["control"]
@@ -59,7 +69,7 @@ def test_tables_hold_every_subject_and_judge_the_bars(cfg):
     assert pd.isna(methods.loc[("skirt_long", "train"), "bar_met"])  # judged on test_pose only
     assert methods.loc[("skirt_long", "train"), "psnr_smad"] == pytest.approx(35.4)
     page = (out / "index.html").read_text()
-    assert 'id="pgi"' in page and 'id="methods"' in page and "http" not in page
+    assert 'id="pgi"' in page and 'id="methods"' in page and 'id="benchmark"' in page and "http" not in page
 
 
 def test_a_lower_lpips_proxy_and_garment_error_are_part_of_the_bar(cfg, tmp_path):

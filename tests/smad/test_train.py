@@ -173,3 +173,18 @@ def test_warmup_fits_the_trajectory_and_the_windows_learn_it(ball_root):
     off = fit(_trainer(_cfg(ball_root, "smad.train.warmup=0.5", "smad.train.trajectory_knots=2",
                             "smad.train.lambda_traj=0")), ball_root / "u.pt", None, progress=False)
     assert off[-1]["total"] != hist[-1]["total"]  # lambda_traj is read
+
+
+def test_the_resume_key_follows_the_frames_and_the_graph(ball_root):
+    from smaga.smad.stage import fingerprint
+
+    cfg = _cfg(ball_root)
+    subject_root, graph = ball_root / "data" / "prepared" / "ball", graph_path(cfg.paths, "ball")
+    key = fingerprint(cfg, [graph, subject_root])
+    assert fingerprint(cfg, [graph, subject_root]) == key
+    frame = next((subject_root / "frames" / "cam00").iterdir())
+    frame.write_bytes(next(p for p in frame.parent.iterdir() if p != frame).read_bytes())
+    changed = fingerprint(cfg, [graph, subject_root])
+    assert changed != key
+    graph.write_bytes(graph.read_bytes() + b"\0")
+    assert fingerprint(cfg, [graph, subject_root]) not in (key, changed)

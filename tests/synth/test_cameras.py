@@ -68,8 +68,9 @@ def test_frame_cameras_keeps_points_inside_tightly(n_views, margin, elevation):
         hi = np.array([(1 - margin) * cam.width, (1 - margin) * cam.height])
         assert (px >= lo - 1e-6).all() and (px <= hi + 1e-6).all()
         slack.append(min((px - lo).min(), (hi - px).min()))
-    # Tight, not merely inside: some point touches the margin in some view (a far-away camera would fail).
-    assert min(slack) < 1e-3
+    # Tight, not merely inside: in every view some point touches the margin (each camera has its own distance;
+    # a far-away camera would fail).
+    assert max(slack) < 1e-3
 
 
 def test_frame_cameras_azimuths_and_front_camera():

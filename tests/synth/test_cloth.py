@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from smaga.errors import SmagaError
+from smaga.synth import cloth
 from smaga.synth.cloth import edge_stretch, secondary_motion_stat, simulate
 from smaga.synth.config import GarmentConfig
 from smaga.synth.garment import make_garment
@@ -87,9 +88,24 @@ def test_settles_and_hangs():
 def test_deterministic():
     body = make_body(still_s=0.1, ramp_s=0.2, spin_s=0.2, after_s=0.1, swing_deg=20.0)
     cfg = dataclasses.replace(preset("dress"), preroll=0.2)
+    cloth._SETTLED.clear()
     _, a = run(body, cfg)
+    cloth._SETTLED.clear()
     _, b = run(body, cfg)
     assert np.array_equal(a, b)
+
+
+def test_a_reused_preroll_is_the_computed_one():
+    """Every sequence starts from the same rest pose, so the preroll runs once; reusing it changes no bit."""
+    body = make_body(still_s=0.1, ramp_s=0.2, spin_s=0.2, after_s=0.1, swing_deg=20.0)
+    cfg = dataclasses.replace(preset("skirt_short"), preroll=0.3)
+    cloth._SETTLED.clear()
+    _, computed = run(body, cfg)
+    assert len(cloth._SETTLED) == 1
+    _, reused = run(body, cfg)
+    assert len(cloth._SETTLED) == 1 and np.array_equal(computed, reused)
+    _, other = run(body, dataclasses.replace(cfg, preroll=0.2))  # another setting: its own preroll
+    assert len(cloth._SETTLED) == 2 and not np.array_equal(other[0], computed[0])
 
 
 def test_bad_inputs(spin_body):

@@ -48,6 +48,12 @@ def test_tiny_synth_writes_a_complete_subject(preset, tmp_path):
     # every sequence starts in the canonical rest pose: the same body at each sequence's first frame
     firsts = [q.frames[0] for k in ("train", "test_pose", "ood") for q in splits[k].sequences]
     assert np.allclose(bv[firsts], bv[0], atol=1e-6)
+    # the settle and blend frames of every sequence are unscored, every clip frame scored
+    rest = cfg.synth.settle_frames + cfg.synth.blend_frames
+    for k in ("train", "test_pose", "ood"):
+        for q in splits[k].sequences:
+            assert q.unscored == q.frames[:rest] and q.scored == q.frames[rest:]
+    assert set(splits["test_view"].scored) == set(splits["train"].scored) & set(splits["test_view"].frames)
     for split in splits.values():
         for cam in split.cameras:
             mask = s.mask(cam, split.frames[-1])

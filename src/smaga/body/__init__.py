@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from smaga.body.anny_body import PHENOTYPE_KEYS, BodyModel, load_body
 from smaga.body.mocap import SkeletonClip, list_deepmimic_clips, load_bvh, load_deepmimic
-from smaga.body.motion import Motion, resample, time_scale, with_rest_prefix
+from smaga.body.motion import Motion, mirror, remove_drift, resample, time_scale, with_rest_prefix
 from smaga.body.posing import PosedBody, pose_body
 from smaga.body.retargeting import load_motion, retarget
 from smaga.body.skeleton import forward_kinematics, skin
@@ -28,7 +28,9 @@ __all__ = [
     "load_bvh",
     "load_deepmimic",
     "load_motion",
+    "mirror",
     "pose_body",
+    "remove_drift",
     "resample",
     "retarget",
     "skin",

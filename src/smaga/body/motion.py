@@ -119,3 +119,60 @@ def with_rest_prefix(motion: Motion, settle_frames: int, blend_frames: int) -> M
     rot = np.concatenate([rest_rot, blend_rot.astype(np.float32), motion.rotations], 0)
     tr = np.concatenate([rest_tr, blend_tr.astype(np.float32), motion.transl], 0)
     return Motion(motion.joint_names, rot, tr, motion.fps, None, motion.name)
+
+
+def remove_drift(motion: Motion) -> Motion:
+    """The clip without its linear horizontal root drift: transl_xy(t) - v t, v the least-squares velocity.
+
+    A constant velocity changes no acceleration, so the garment's dynamics are those of the original clip (a
+    Galilean frame change) while the subject stays in place for a camera framed on it. The first frame keeps
+    its position (the rest prefix blends into it).
+    """
+    if motion.num_frames < 2:
+        return replace(motion, transl=motion.transl.copy())
+    t = motion.times - motion.times.mean()
+    xy = motion.transl[:, :2].astype(np.float64)
+    velocity = (t[:, None] * (xy - xy.mean(0))).sum(0) / (t**2).sum()
+    transl = motion.transl.astype(np.float64)
+    transl[:, :2] -= (motion.times - motion.times[0])[:, None] * velocity
+    return replace(motion, transl=transl.astype(np.float32))
+
+
+def mirror_partners(joint_names: list[str]) -> list[int]:
+    """For each joint, the index of its left/right mirror image (itself on the midline).
+
+    Partners are found by name: Left <-> Right, left <-> right, and a leading L <-> R before a capital (CMU's
+    LHipJoint, LThumb).
+    """
+    index = {n: i for i, n in enumerate(joint_names)}
+
+    def swap(name: str) -> str:
+        for a, b in (("Left", "Right"), ("left", "right")):
+            if a in name:
+                return name.replace(a, b)
+            if b in name:
+                return name.replace(b, a)
+        if len(name) > 1 and name[0] in "LR" and name[1].isupper():
+            return {"L": "R", "R": "L"}[name[0]] + name[1:]
+        return name
+
+    partners = []
+    for name in joint_names:
+        other = swap(name)
+        if other not in index:
+            raise SmagaError(f"mirror: joint {name!r} has no partner {other!r} in the rig")
+        partners.append(index[other])
+    return partners
+
+
+def mirror(motion: Motion) -> Motion:
+    """The clip mirrored through the body's sagittal plane (x = rest root x; the rig faces -Y, x is lateral).
+
+    Reflection M = diag(-1, 1, 1): each joint takes its partner's local rotation conjugated by M, which in
+    axis-angle is (w_x, -w_y, -w_z) (a rotation's axis is a pseudo-vector); the root translation's x flips.
+    Valid for a rig whose rest pose is symmetric about that plane, as the anny rig is (tests/body).
+    """
+    partners = mirror_partners(motion.joint_names)
+    rotations = motion.rotations[:, partners] * np.array([1.0, -1.0, -1.0], np.float32)
+    transl = motion.transl * np.array([-1.0, 1.0, 1.0], np.float32)
+    return replace(motion, rotations=rotations, transl=transl, name=f"{motion.name}_mirror")

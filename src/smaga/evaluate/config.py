@@ -41,7 +41,7 @@ class MotionConfig:
 class EvaluateConfig:
     """Which renders to score and how; every field ends up in the `protocol` block of the metrics JSON."""
 
-    methods: list[str] = field(default_factory=lambda: ["smad", "lbs"])  # folders under data/renders/<subject>/
+    methods: list[str] = field(default_factory=lambda: ["smad", "lbs", "smad_c0"])  # folders under data/renders/<subject>/
     splits: list[str] = field(default_factory=lambda: ["train", "test_pose", "test_view", "ood"])
     mask_mode: str = "full"  # full: every pixel | mask: only pixels in the union of gt mask and render coverage
     background: str = "black"  # the render contract's background; ground-truth frames share it
@@ -52,6 +52,7 @@ class EvaluateConfig:
     ssim: SSIMConfig = field(default_factory=SSIMConfig)
     lpips_proxy: LpipsProxyConfig = field(default_factory=LpipsProxyConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
+    tracking_k: int = 4  # centres each ground-truth vertex is tied to for the tracking errors
 
     def check(self) -> None:
         """Raise SmagaError naming the key when a choice is not one of the supported values."""
@@ -67,5 +68,7 @@ class EvaluateConfig:
             raise SmagaError("config key 'evaluate.methods': empty; name at least one folder of data/renders/")
         if self.ssim.win_size < 3 or self.ssim.win_size % 2 == 0:
             raise SmagaError(f"config key 'evaluate.ssim.win_size': {self.ssim.win_size} must be odd and >= 3")
+        if self.tracking_k < 1:
+            raise SmagaError(f"config key 'evaluate.tracking_k': {self.tracking_k} must be >= 1")
         if self.lpips_proxy.scales < 1:
             raise SmagaError(f"config key 'evaluate.lpips_proxy.scales': {self.lpips_proxy.scales} must be >= 1")

@@ -14,7 +14,8 @@ from smaga.evaluate.real_lpips import Metric
 from smaga.evaluate.renders import MethodRenders
 from smaga.io.subject import PreparedSubject, Split
 
-IMAGE_METRICS = ("psnr", "psnr_garment", "ssim", "lpips_proxy", "lpips")
+IMAGE_METRICS = ("psnr", "psnr_person", "psnr_garment", "ssim", "lpips_proxy", "lpips")
+GEOMETRY_METRICS = ("garment_error_mm", "body_error_mm", "centre_error_mm", "garment_tracking_mm", "body_tracking_mm")
 
 
 @dataclass
@@ -35,10 +36,13 @@ def crop_box(subject: PreparedSubject, split: Split, cam: str, cfg: EvaluateConf
     return image_metrics.bbox(union, cfg.crop_margin)
 
 
-def _image_row(pred: np.ndarray, gt: np.ndarray, mask: np.ndarray | None, cfg: EvaluateConfig,
+def _image_row(pred: np.ndarray, gt: np.ndarray, person: np.ndarray, mask: np.ndarray | None, cfg: EvaluateConfig,
                lpips: Metric | None) -> dict[str, float]:
+    """The image metrics of one frame; `person` is the union of the true and rendered masks, `mask` the pixels
+    scored by the others (None: all)."""
     row = {
         "psnr": image_metrics.psnr(pred, gt, mask),
+        "psnr_person": image_metrics.psnr(pred, gt, person),
         "ssim": image_metrics.ssim(pred, gt, cfg.ssim, mask),
         "lpips_proxy": image_metrics.lpips_proxy(pred, gt, cfg.lpips_proxy, mask),
     }
@@ -57,7 +61,7 @@ def score_images(subject: PreparedSubject, renders: MethodRenders, name: str, sp
     for cam in split.cameras:
         box = crop_box(subject, split, cam, cfg)
         for seq in split.sequences:
-            prev = None
+            prev, unscored = None, set(seq.unscored)
             for t in seq.frames:
                 gt_full = subject.frame(cam, t)
                 pred = renders.image(name, cam, t, gt_full.shape[:2])[box]
@@ -66,8 +70,8 @@ def score_images(subject: PreparedSubject, renders: MethodRenders, name: str, sp
                     raise SmagaError(f"{renders.root / name / cam}: evaluated image {gt.shape[1]}x{gt.shape[0]} "
                                      f"is smaller than evaluate.ssim.win_size={cfg.ssim.win_size}")
                 fg = gt_mask | image_metrics.coverage(pred)
-                row = {"split": name, "sequence": seq.name, "cam": cam, "t": t,
-                       **_image_row(pred, gt, fg if cfg.mask_mode == "mask" else None, cfg, lpips)}
+                row = {"split": name, "sequence": seq.name, "cam": cam, "t": t, "scored": t not in unscored,
+                       **_image_row(pred, gt, fg, fg if cfg.mask_mode == "mask" else None, cfg, lpips)}
                 if regions is not None:  # NaN where no garment pixel is visible (the mean skips it)
                     garment = regions.mask(cam, t)[box]
                     row["psnr_garment"] = image_metrics.psnr(pred, gt, garment) if garment.any() else float("nan")
@@ -80,32 +84,49 @@ def score_images(subject: PreparedSubject, renders: MethodRenders, name: str, sp
     return rows
 
 
-def score_geometry(subject: PreparedSubject, renders: MethodRenders, name: str, split: Split) -> list[dict]:
-    """One row per frame of the split: garment, body and centre error of the deformed centres (mm)."""
+def score_geometry(subject: PreparedSubject, renders: MethodRenders, name: str, split: Split,
+                   cfg: EvaluateConfig) -> list[dict]:
+    """One row per frame of the split: coverage errors and tracking errors of the deformed centres (mm).
+
+    The tracking ties are made once, at the split's first frame (every sequence starts at the settled rest pose).
+    """
     centres = renders.centres(name, len(split.frames))
     garment, body = subject.gt("garment_vertices"), subject.gt("body_vertices")
+    beyond = [t for t in split.frames if t >= len(garment) or t >= len(body)]
+    if beyond:
+        raise SmagaError(f"{subject.root / 'gt'}: frame {beyond[0]} beyond the ground truth ({len(garment)} frames)")
+    t0 = split.frames[0]
+    truth0 = {"garment": np.asarray(garment[t0]), "body": np.asarray(body[t0])}
+    ties = {part: geometry.tie(v, centres[0], cfg.tracking_k) for part, v in truth0.items()}
     rows, i = [], 0
     for seq in split.sequences:
+        unscored = set(seq.unscored)
         for t in seq.frames:
-            if t >= len(garment) or t >= len(body):
-                raise SmagaError(f"{subject.root / 'gt'}: frame {t} beyond the ground truth ({len(garment)} frames)")
-            rows.append({"split": name, "sequence": seq.name, "t": t,
-                         **geometry.frame_errors(centres[i], np.asarray(garment[t]), np.asarray(body[t]))})
+            truth = {"garment": np.asarray(garment[t]), "body": np.asarray(body[t])}
+            row = {"split": name, "sequence": seq.name, "t": t, "scored": t not in unscored,
+                   **geometry.frame_errors(centres[i], truth["garment"], truth["body"])}
+            for part in truth:
+                row[f"{part}_tracking_mm"] = geometry.MM * geometry.tracking_error(
+                    ties[part], truth0[part], centres[0], truth[part], centres[i])
+            rows.append(row)
             i += 1
     return rows
 
 
 def summarise(scores: SplitScores, cfg: EvaluateConfig) -> dict[str, float]:
-    """The `{metric: value}` of a split: image means, motion summary, 3D means (and garment p95)."""
-    out: dict[str, float] = {"n_images": len(scores.frames)}
+    """The `{metric: value}` of a split over its scored frames: image means, motion summary, 3D means (and
+    garment p95)."""
+    frames = [r for r in scores.frames if r["scored"]]
+    geometry_rows = [r for r in scores.geometry if r["scored"]]
+    out: dict[str, float] = {"n_images": len(frames)}
     for key in IMAGE_METRICS:
-        values = [r[key] for r in scores.frames if key in r and not np.isnan(r[key])]
+        values = [r[key] for r in frames if key in r and not np.isnan(r[key])]
         if values:
             out[key] = float(np.mean(values))
-    errors = np.array([r["motion_error"] for r in scores.frames if not np.isnan(r["motion_error"])])
+    errors = np.array([r["motion_error"] for r in frames if not np.isnan(r["motion_error"])])
     out.update(motion.summarise(errors, cfg.motion.spike_factor) if errors.size else {"motion_frames": 0})
-    if scores.geometry:
-        for key in ("garment_error_mm", "body_error_mm", "centre_error_mm"):
-            out[key] = float(np.mean([r[key] for r in scores.geometry]))
-        out["garment_error_mm_p95"] = float(np.percentile([r["garment_error_mm"] for r in scores.geometry], 95))
+    if geometry_rows:
+        for key in GEOMETRY_METRICS:
+            out[key] = float(np.mean([r[key] for r in geometry_rows]))
+        out["garment_error_mm_p95"] = float(np.percentile([r["garment_error_mm"] for r in geometry_rows], 95))
     return out

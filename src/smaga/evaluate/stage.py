@@ -2,8 +2,11 @@
 
 Writes, per method, under `<root>/reports/metrics/<subject>/`:
   <method>.json           {split: {metric: value}, "protocol": {...}}  (a DVC metrics file)
-  <method>.frames.csv     one row per (split, camera, frame): psnr, ssim, lpips_proxy[, lpips], motion_error
-  <method>.geometry.csv   one row per (split, frame): garment/body/centre error in mm (header only without gt/)
+  <method>.frames.csv     one row per (split, camera, frame): scored, psnr, psnr_person, ssim, lpips_proxy[, lpips],
+                          motion_error
+  <method>.geometry.csv   one row per (split, frame): scored, coverage and tracking errors in mm (header only
+                          without gt/)
+The JSON summarises the scored frames only (splits.json's `unscored` frames are in the CSVs, flagged).
 Every method is scored before anything is written, so a bad render leaves no output at all.
 """
 
@@ -23,7 +26,7 @@ from smaga.evaluate.renders import MethodRenders
 from smaga.io.atomic import atomic_file, write_text
 from smaga.io.subject import PreparedSubject, Split
 
-GEOMETRY_COLUMNS = ["split", "sequence", "t", "garment_error_mm", "body_error_mm", "centre_error_mm"]
+GEOMETRY_COLUMNS = ["split", "sequence", "t", "scored", *scoring.GEOMETRY_METRICS]
 LIBRARIES = ("numpy", "scipy", "scikit-image", "openimageio", "smaga", "lpips")
 
 
@@ -73,7 +76,7 @@ def score_method(subject: PreparedSubject, splits: dict[str, Split], renders: Me
     for name in cfg.splits:
         scores = scoring.SplitScores(frames=scoring.score_images(subject, renders, name, splits[name], cfg, lpips))
         if subject.has_gt():
-            scores.geometry = scoring.score_geometry(subject, renders, name, splits[name])
+            scores.geometry = scoring.score_geometry(subject, renders, name, splits[name], cfg)
         out[name] = scores
     return out
 

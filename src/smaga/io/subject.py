@@ -17,7 +17,7 @@
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -45,6 +45,18 @@ class Camera:
 class Sequence:
     name: str
     frames: list[int]  # global frame indices, consecutive in time
+    # frames rendered and rolled out through but left out of every metric (a synthetic clip's settle and blend
+    # frames: the rest pose, which every method gets right and which would dilute the motion)
+    unscored: list[int] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        stray = sorted(set(self.unscored) - set(self.frames))
+        assert not stray, f"sequence {self.name}: unscored frames {stray[:5]} are not among its frames"
+
+    @property
+    def scored(self) -> list[int]:
+        skip = set(self.unscored)
+        return [t for t in self.frames if t not in skip]
 
 
 @dataclass
@@ -55,6 +67,10 @@ class Split:
     @property
     def frames(self) -> list[int]:
         return [t for s in self.sequences for t in s.frames]
+
+    @property
+    def scored(self) -> list[int]:
+        return [t for s in self.sequences for t in s.scored]
 
 
 @dataclass
@@ -111,7 +127,8 @@ class SubjectWriter:
 
     def splits(self, splits: dict[str, Split]) -> None:
         doc = {
-            name: {"cameras": s.cameras, "sequences": [{"name": q.name, "frames": q.frames} for q in s.sequences]}
+            name: {"cameras": s.cameras,
+                   "sequences": [{"name": q.name, "frames": q.frames, "unscored": q.unscored} for q in s.sequences]}
             for name, s in splits.items()
         }
         (self.root / "splits.json").write_text(json.dumps(doc, indent=1))
@@ -195,8 +212,13 @@ class PreparedSubject:
         doc = self._json("splits.json")
         out = {}
         for name, s in doc.items():
-            seqs = [Sequence(q["name"], [int(t) for t in q["frames"]]) for q in s["sequences"]]
-            out[name] = Split(cameras=list(s["cameras"]), sequences=seqs)
+            try:
+                # "unscored" is optional: a subject without it scores every frame (extracted videos)
+                seqs = [Sequence(q["name"], [int(t) for t in q["frames"]], [int(t) for t in q.get("unscored", [])])
+                        for q in s["sequences"]]
+                out[name] = Split(cameras=list(s["cameras"]), sequences=seqs)
+            except (KeyError, TypeError, ValueError, AssertionError) as err:
+                raise SmagaError(f"{self.root / 'splits.json'}: split '{name}': {err!r}") from None
         return out
 
     def frame(self, cam: str, t: int) -> np.ndarray:

@@ -12,6 +12,7 @@ import json
 import shutil
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 import torch
@@ -19,19 +20,22 @@ from omegaconf import OmegaConf
 
 from smaga.config import SmagaConfig
 from smaga.io.atomic import atomic_dir, write_text
+from smaga.io.digest import content_digest
 from smaga.io.subject import PreparedSubject
 from smaga.lbs import densify
 from smaga.lbs.data import canonical_frame, train_views
 from smaga.lbs.model import LbsAvatar
 from smaga.lbs.renders import render_split
-from smaga.lbs.template import load_template
+from smaga.lbs.template import TEMPLATE_ARRAYS, load_template
 from smaga.lbs.train import CHECKPOINT, FingerprintMismatch, TrainState, build_optimizer, load_checkpoint, train
 
 METHOD = "lbs"
 
 
-def fingerprint(cfg: SmagaConfig) -> str:
-    """Hash of everything that changes the trained model (not logging, resume or which splits render)."""
+def fingerprint(cfg: SmagaConfig, subject_root: Path) -> str:
+    """Hash of everything that changes the trained model (not logging, resume or which splits render): the
+    settings, the seed and the content of the prepared subject, the body template's gt/ arrays included (the one
+    part of gt/ the baseline reads)."""
     lbs = OmegaConf.to_container(OmegaConf.structured(cfg.lbs))
     assert isinstance(lbs, dict)
     for key in ("resume", "render_splits"):
@@ -39,8 +43,9 @@ def fingerprint(cfg: SmagaConfig) -> str:
     for key in ("checkpoint_every", "log_every"):
         lbs["train"].pop(key)
     render = OmegaConf.to_container(OmegaConf.structured(cfg.render))
+    template = [subject_root / "gt" / f"{name}.npy" for name in TEMPLATE_ARRAYS]
     doc = {"lbs": lbs, "render": render, "seed": cfg.seed, "subject": cfg.subject.name, "threads": cfg.threads,
-           "device": cfg.device}
+           "device": cfg.device, "inputs": content_digest(subject_root, *template)}
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -58,7 +63,7 @@ def run(cfg: SmagaConfig) -> None:
 
     out_dir = cfg.paths.models("lbs", cfg.subject.name)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fp = fingerprint(cfg)
+    fp = fingerprint(cfg, subject.root)
     state, opt, resumed = _start(cfg, model, out_dir, fp)
     from dvclive import Live
 

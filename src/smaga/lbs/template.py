@@ -19,6 +19,9 @@ from smaga.errors import SmagaError
 from smaga.io.subject import PreparedSubject
 
 
+TEMPLATE_ARRAYS = ("body_vertices", "body_faces", "skinning_weights")  # what the template reads from gt/
+
+
 @dataclass
 class Template:
     vertices: np.ndarray  # [V, 3] canonical-frame vertices (metres, world)

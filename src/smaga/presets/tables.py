@@ -1,11 +1,13 @@
 """`smaga preset-tables`: the main subject and every preset side by side, with the bars each figure is held to.
 
 Reads, for `subject` and every key of `presets.subjects` (all under `paths.root`):
+  data/prepared/<s>/meta.json             the benchmark's framing and motion (smaga synth's "benchmark")
   data/canonical/<s>/pgi_metrics.json     PGI coverage, precision, silhouette IoU (smaga distill)
   models/nerf4d/<s>/metrics.json          the 4D NeRF's stage time
   models/<smad.method>/<s>/summary.json   the deformer's training time and peak memory
   reports/metrics/<s>/<method>.json       every split's image and 3D metrics of `evaluate.methods`
 Writes <root>/reports/presets/
+  benchmark.csv  one line per synthetic subject: the training frames' mask height, scored frames, clips, bars
   pgi.csv        one line per subject: the PGI figures and whether each meets its bar
   methods.csv    one line per (subject, split): the first method of `evaluate.methods` against the second
   index.html     both tables (self-contained)
@@ -30,8 +32,13 @@ PGI_AT_MOST = {"nerf4d_seconds": 480.0}
 PSNR_GAIN_BAR = 1.3  # dB of the first method over the second on `BAR_SPLIT`
 BAR_SPLIT = "test_pose"
 TRAIN_SECONDS_BAR, TRAIN_RSS_MB_BAR = 1200.0, 6144.0
+# The benchmark as a capture (docs/prepared_subject.md): the subject fills the training frames, hundreds of
+# moving training frames from several clips, enough scored new motion
+BENCHMARK_AT_LEAST = {"train_mask_height_min": 0.65, "train_scored_frames": 600, "train_clips": 5,
+                      "test_pose_scored_frames": 150}
 # metrics JSON keys: the methods table's columns, one per method (LPIPS only where the real network ran)
-METRICS = ["psnr", "psnr_garment", "ssim", "lpips", "lpips_proxy", "garment_error_mm", "body_error_mm", "motion_error"]
+METRICS = ["psnr", "psnr_person", "psnr_garment", "ssim", "lpips", "lpips_proxy", "garment_error_mm",
+           "garment_tracking_mm", "body_error_mm", "motion_error"]
 
 
 def _json(path: Path) -> dict:
@@ -65,6 +72,21 @@ def pgi_row(cfg: SmagaConfig, name: str) -> dict:
     row |= {f"{key}_met": bool(row[key] >= bar) for key, bar in PGI_AT_LEAST.items()}
     row |= {f"{key}_met": bool(row[key] <= bar) for key, bar in PGI_AT_MOST.items()}
     return row
+
+
+def benchmark_row(cfg: SmagaConfig, name: str) -> dict | None:
+    """One synthetic subject's benchmark figures (meta.json's "benchmark") and whether each meets its bar; None
+    for a subject without them (an extracted video)."""
+    meta = _json(cfg.paths.prepared(name) / "meta.json")
+    bench = meta.get("benchmark")
+    if bench is None:
+        return None
+    row = {"subject": name, "train_mask_height_min": bench["train_mask_height_min"],
+           "train_mask_height_mean": bench["train_mask_height_mean"],
+           "train_scored_frames": bench["scored_frames"]["train"], "train_clips": len(bench["clips"]["train"]),
+           "test_pose_scored_frames": bench["scored_frames"]["test_pose"],
+           "ood_scored_frames": bench["scored_frames"]["ood"]}
+    return row | {f"{key}_met": bool(row[key] >= bar) for key, bar in BENCHMARK_AT_LEAST.items()}
 
 
 def method_rows(cfg: SmagaConfig, name: str, kind: str) -> list[dict]:
@@ -101,7 +123,9 @@ def build_tables(cfg: SmagaConfig) -> dict[str, pd.DataFrame]:
     """The PGI table (a line per subject) and the methods table (a line per subject and split)."""
     names = subjects(cfg)
     methods = [line for name, kind in names.items() for line in method_rows(cfg, name, kind)]
-    return {"pgi": pd.DataFrame([pgi_row(cfg, n) for n in names]), "methods": pd.DataFrame(methods)}
+    bench = [row for row in (benchmark_row(cfg, n) for n in names) if row is not None]
+    return {"benchmark": pd.DataFrame(bench), "pgi": pd.DataFrame([pgi_row(cfg, n) for n in names]),
+            "methods": pd.DataFrame(methods)}
 
 
 def _cell(value) -> str:
@@ -120,7 +144,8 @@ def render_page(cfg: SmagaConfig, tables: dict[str, pd.DataFrame]) -> str:
                 for name, t in tables.items()]
     methods = list(cfg.evaluate.methods)[:2]
     return env.get_template("presets.html.j2").render(
-        sections=sections, ours=methods[0], base=methods[1], bars=PGI_AT_LEAST | PGI_AT_MOST, gain=PSNR_GAIN_BAR,
+        sections=sections, ours=methods[0], base=methods[1], bars=PGI_AT_LEAST | PGI_AT_MOST | BENCHMARK_AT_LEAST,
+        gain=PSNR_GAIN_BAR,
         split=BAR_SPLIT, train_seconds=TRAIN_SECONDS_BAR, train_mb=TRAIN_RSS_MB_BAR, profile=cfg.profile.name)
 
 

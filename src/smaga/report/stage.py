@@ -25,6 +25,7 @@ from smaga.report.config import ReportConfig
 # (metrics JSON key, label, True when higher is better)
 METRICS = [
     ("psnr", "PSNR (dB)", True),
+    ("psnr_person", "PSNR on the person's pixels (dB)", True),
     ("psnr_garment", "PSNR on the garment's pixels (dB)", True),
     ("ssim", "SSIM", True),
     ("lpips", "LPIPS", False),
@@ -35,6 +36,8 @@ METRICS = [
     ("garment_error_mm", "garment error (mm)", False),
     ("garment_error_mm_p95", "garment error p95 (mm)", False),
     ("body_error_mm", "body error (mm)", False),
+    ("garment_tracking_mm", "garment tracking error (mm)", False),
+    ("body_tracking_mm", "body tracking error (mm)", False),
     ("centre_error_mm", "centre error (mm)", False),
 ]
 

@@ -7,7 +7,6 @@ is not rendered with the project's Gaussian renderer. Numpy only: importing it n
 from smaga.scene.clothed import ClothedScene
 from smaga.scene.raster import (
     DEFAULT_COLOR,
-    SKIN_COLOR,
     Fragments,
     Mesh,
     concat_meshes,
@@ -16,14 +15,14 @@ from smaga.scene.raster import (
     render_meshes,
     vertex_normals,
 )
-from smaga.scene.texture import KINDS, Texture, linear_to_srgb, srgb_to_linear
+from smaga.scene.texture import KINDS, Layered, Texture, linear_to_srgb, srgb_to_linear
 
 __all__ = [
     "DEFAULT_COLOR",
     "KINDS",
-    "SKIN_COLOR",
     "ClothedScene",
     "Fragments",
+    "Layered",
     "Mesh",
     "Texture",
     "concat_meshes",

@@ -31,7 +31,6 @@ from smaga.io.subject import Camera
 from smaga.scene.texture import Texture, linear_to_srgb, srgb_to_linear
 
 DEFAULT_COLOR = (0.7, 0.7, 0.7)  # sRGB albedo of meshes without colours
-SKIN_COLOR = (0.87, 0.68, 0.56)  # sRGB albedo suggested for the body
 _CHUNK = 1 << 21  # (triangle, pixel) candidates per batch: bounds memory at ~0.2 GB for any scene
 
 

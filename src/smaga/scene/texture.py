@@ -1,4 +1,4 @@
-"""Procedural UV textures of the synthetic garment, plus the sRGB transfer functions of the rasterizer.
+"""Procedural UV textures of the synthetic subject, plus the sRGB transfer functions of the rasterizer.
 
 A plain-coloured garment would let a photometric loss ignore how the cloth slides and folds (only its
 silhouette would change); a high-contrast pattern in UV makes every tangential motion of the cloth visible.
@@ -94,3 +94,20 @@ class Texture:
             sv = _soft_square(self.frequency * uv[:, 1], self.softness)
             s = su * sv + (1 - su) * (1 - sv)  # XNOR of the two square waves, smooth at the edges
         return s[:, None] * a + (1 - s[:, None]) * b
+
+
+@dataclass(frozen=True)
+class Layered:
+    """A print at two scales: `base` with `overlay` mixed over it at `weight` (both procedural, same UV)."""
+
+    base: Texture
+    overlay: Texture
+    weight: float = 0.35
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.weight <= 1.0:
+            raise SmagaError(f"layered texture weight {self.weight}: must be in [0, 1]")
+
+    def __call__(self, uv: np.ndarray) -> np.ndarray:
+        """[P, 2] uv -> [P, 3] sRGB albedo in [0, 1]."""
+        return (1.0 - self.weight) * self.base(uv) + self.weight * self.overlay(uv)

@@ -19,6 +19,7 @@ from omegaconf import OmegaConf
 from smaga.config import SmagaConfig
 from smaga.graph import graph_path, load_graph
 from smaga.io.atomic import atomic_file, write_text
+from smaga.io.digest import content_digest
 from smaga.io.subject import PreparedSubject
 from smaga.smad.data import build_model
 from smaga.smad.simulator import Smad
@@ -26,19 +27,13 @@ from smaga.smad.splits import render_splits
 from smaga.smad.train import Trainer, fit, train_clips
 
 
-def _digest(*paths: Path) -> str:
-    h = hashlib.sha256()
-    for p in paths:
-        h.update(p.read_bytes())
-    return h.hexdigest()[:16]
-
-
 def fingerprint(cfg: SmagaConfig, inputs: list[Path]) -> str:
-    """Identity of a training run: the SMAD and renderer settings, the seed and the input files (checkpoints must
-    match; the renderer is in the loss, so a checkpoint trained through another one is not resumed)."""
+    """Identity of a training run: the SMAD and renderer settings, the seed and the content of its inputs (the
+    prepared subject, the graph): checkpoints must match. The renderer is in the loss, so a checkpoint trained
+    through another one is not resumed."""
     smad = OmegaConf.to_yaml(OmegaConf.structured(cfg.smad))
     render = OmegaConf.to_yaml(OmegaConf.structured(cfg.render))
-    return hashlib.sha256(f"{smad}|{render}|{cfg.seed}|{_digest(*inputs)}".encode()).hexdigest()[:16]
+    return hashlib.sha256(f"{smad}|{render}|{cfg.seed}|{content_digest(*inputs)}".encode()).hexdigest()[:16]
 
 
 def save_model(path: Path, sim: Smad, cfg: SmagaConfig) -> None:
@@ -60,7 +55,7 @@ def run(cfg: SmagaConfig) -> None:
     sim = build_model(cfg.smad, graph, subject, [c.clip for c in clips], cfg.seed, device)
     model_dir = cfg.paths.models(cfg.smad.method, name)
     model_dir.mkdir(parents=True, exist_ok=True)
-    fp = fingerprint(cfg, [gpath, subject.root / "poses.npz", subject.root / "splits.json"])
+    fp = fingerprint(cfg, [gpath, subject.root])
     trainer = Trainer(cfg.smad, sim, clips, cfg.seed, cfg.render, fp)
     history = fit(trainer, model_dir / "checkpoint.pt", model_dir / "live")
     save_model(model_dir / "model.pt", sim, cfg)

@@ -109,9 +109,9 @@ def frame_cameras(
 ) -> dict[str, Camera]:
     """An orbit rig of `n_views` cameras (azimuths 0, 360/n, ...) framing every point with a margin.
 
-    The target is the centre of the points' bounding box; the distance is the smallest one at which every
-    point projects at least `margin * side` pixels inside each image border in every view (solved in closed
-    form, see below), so the subject fills the frame as much as the margin allows.
+    The target is the centre of the points' bounding box; each camera's distance is the smallest one at which
+    every point projects at least `margin * side` pixels inside each image border of that view (solved in closed
+    form, see below), so the subject fills every frame as much as the margin allows.
 
     Args:
         points: [N, 3] world points over the whole sequence (e.g. all body and garment vertices of all frames).
@@ -144,8 +144,8 @@ def frame_cameras(
     # camera-frame offset (x, y, z) from the target sits at depth z + D. Keeping |x| f / (z + D) <= W/2 - m
     # gives D >= |x| f / (W/2 - m) - z (same for y), a closed-form bound per point and view.
     half_x, half_y = width / 2.0 * (1 - 2 * margin), height / 2.0 * (1 - 2 * margin)
-    need = 0.0
-    for az in azimuths:
+    cams = {}
+    for name, az in zip(_cam_names(n_views), azimuths):
         a = np.radians(az)
         direction = np.array([np.sin(a) * np.cos(e), -np.cos(a) * np.cos(e), np.sin(e)])
         R = look_at(direction, np.zeros(3))[:3, :3]
@@ -154,12 +154,14 @@ def frame_cameras(
         need_y = np.abs(pc[:, 1]) * K[1, 1] / half_y - pc[:, 2]
         # Every point must also stay well in front of the camera for the bound above to be meaningful.
         need_z = 0.05 - pc[:, 2]
-        need = max(need, float(np.max(np.concatenate([need_x, need_y, need_z]))))
-    # A hair of slack so points exactly on the bound stay strictly inside after floating-point round-off.
-    distance = need * (1.0 + 1e-6) + 1e-6
-    return orbit_cameras(
-        target, distance * np.cos(e), target[2] + distance * np.sin(e), azimuths, fov_deg, (width, height)
-    )
+        need = float(np.max(np.concatenate([need_x, need_y, need_z])))
+        # Each camera at its own distance: a view framed on what it sees, not on the widest view of the rig.
+        # A hair of slack so points exactly on the bound stay strictly inside after floating-point round-off.
+        distance = need * (1.0 + 1e-6) + 1e-6
+        cam = orbit_cameras(target, distance * np.cos(e), target[2] + distance * np.sin(e), [az], fov_deg,
+                            (width, height))["cam00"]
+        cams[name] = cam
+    return cams
 
 
 def project(points: np.ndarray, cam: Camera) -> tuple[np.ndarray, np.ndarray]:

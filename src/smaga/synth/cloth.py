@@ -18,6 +18,7 @@ targets of the bound vertices).
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -164,6 +165,24 @@ class _Solver:
         self.x = p
 
 
+_SETTLED: dict[str, np.ndarray] = {}  # preroll results by their inputs' digest (see `_settled`)
+
+
+def _settled(solver: "_Solver", garment: Garment, cfg: GarmentConfig, caps: Capsules, targets: np.ndarray,
+             a: np.ndarray, b: np.ndarray, fps: float, substeps: int) -> np.ndarray:
+    """The drape after the preroll on the frame-0 body. Every sequence of a subject starts from the same rest
+    pose, so the (deterministic) preroll is run once per distinct input and its result reused, bit for bit."""
+    h = hashlib.sha256(repr((cfg, fps, substeps, caps.names)).encode())
+    for arr in (garment.vertices, solver.x, targets, a, b, caps.a, caps.b, caps.r_a, caps.r_b):
+        h.update(np.ascontiguousarray(arr).tobytes())
+    key = h.hexdigest()
+    if key not in _SETTLED:
+        for _ in range(int(round(cfg.preroll * fps * substeps))):
+            solver.step(targets, a, b, max(cfg.damping, _PREROLL_DAMPING))
+        _SETTLED[key] = solver.x.copy()
+    return _SETTLED[key].copy()
+
+
 def simulate(
     garment: Garment,
     body_vertices: np.ndarray,
@@ -194,8 +213,7 @@ def simulate(
     a_all, b_all = caps.ends(body_joints)
     dt = 1.0 / (fps * substeps)
     solver = _Solver(garment, cfg, caps, dt)
-    for _ in range(int(round(cfg.preroll * fps * substeps))):
-        solver.step(targets[0], a_all[0], b_all[0], max(cfg.damping, _PREROLL_DAMPING))
+    solver.x = _settled(solver, garment, cfg, caps, targets[0], a_all[0], b_all[0], fps, substeps)
     solver.v[:] = 0.0  # the body is at rest in frame 0: start the sequence with a garment at rest too
     out = np.empty((len(body_vertices), len(garment.vertices), 3), np.float32)
     out[0] = solver.x

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 from omegaconf import MISSING
 
+from smaga.errors import SmagaError
+
 
 @dataclass
 class PhenotypeConfig:
@@ -37,14 +39,31 @@ class GarmentConfig:
     preroll: float = 2.0  # seconds simulated (heavily damped) on the first body frame before frame 0
 
 
+def clip_stem(spec: str) -> str:
+    """The clip a spec names, whatever its form: "walk", "mocap/walk.bvh" and "walk.BVH" are one clip."""
+    name = spec.replace("\\", "/").rsplit("/", 1)[-1]
+    return name[:-4].lower() if name.lower().endswith(".bvh") else name.lower()
+
+
 @dataclass
 class MotionConfig:
     """Which real mocap clips make each split (DeepMimic names, or paths to .bvh files)."""
 
-    train: list[str] = field(default_factory=lambda: ["dance_a", "walk"])
-    test_pose: list[str] = field(default_factory=lambda: ["dance_b"])
+    train: list[str] = field(default_factory=lambda: ["walk", "run", "jump", "kick", "punch", "dance_a"])
+    test_pose: list[str] = field(default_factory=lambda: ["dance_b", "spin"])  # in training in no form
     ood: list[str] = field(default_factory=lambda: ["spinkick"])
     ood_speed: float = 1.0  # time scale of the ood clips (>1 = faster)
+
+    def check(self) -> None:
+        """Raise SmagaError naming the key: test_pose and ood must be new motion, the ood speed positive."""
+        seen = {clip_stem(c) for c in self.train}
+        for key in ("test_pose", "ood"):
+            shared = sorted(seen & {clip_stem(c) for c in getattr(self, key)})
+            if shared:
+                raise SmagaError(f"subject.motion.{key}: {shared} also in subject.motion.train (held-out motion "
+                                 "must appear in training in no form)")
+        if not self.ood_speed > 0:
+            raise SmagaError(f"subject.motion.ood_speed: {self.ood_speed} must be > 0")
 
 
 @dataclass
@@ -55,21 +74,37 @@ class SubjectConfig:
     garment: GarmentConfig = field(default_factory=GarmentConfig)
     motion: MotionConfig = field(default_factory=MotionConfig)
 
+    def check(self) -> None:
+        self.motion.check()
+
 
 @dataclass
 class SynthConfig:
     """Sizes of the generated benchmark; the profiles scale these."""
 
-    resolution: int = 128  # square image side in pixels
-    ssaa: int = 3  # supersampling factor of the mesh rasterizer (anti-aliasing)
+    resolution: int = 256  # square image side in pixels
+    ssaa: int = 2  # supersampling factor of the mesh rasterizer (anti-aliasing)
     fps: float = 30.0  # frame rate of the prepared video
-    max_frames_per_clip: int = 60  # clips are cut to this many frames after the rest prefix
-    settle_frames: int = 15  # rest-pose frames at the start of every sequence (garment settles)
+    max_frames_per_clip: int = 150  # clips are cut to this many frames (their rest prefix not counted)
+    # rest-pose frames at the start of every sequence; the garment has settled in its preroll already, so
+    # these only give every rollout a still start
+    settle_frames: int = 6
     blend_frames: int = 10  # frames to blend from the rest pose into the clip's first pose
     substeps: int = 8  # cloth solver substeps per frame
     n_test_views: int = 3  # held-out cameras at other azimuths
-    test_view_stride: int = 4  # every k-th train frame is rendered from the held-out cameras
+    test_view_stride: int = 8  # every k-th train frame is rendered from the held-out cameras
     margin: float = 0.06  # free image border around the subject, as a fraction of the image side
+    # training-only augmentation: a copy of every training clip at each of these time scales, and (when
+    # augment_mirror) a mirrored copy of every training clip; test_pose and ood are never augmented
+    augment_speeds: list[float] = field(default_factory=lambda: [0.8])
+    augment_mirror: bool = False
+    remove_drift: bool = True  # take each clip's linear root drift out, so the static rig stays framed on the
+    # subject (accelerations, and so the garment's dynamics, are unchanged: smaga.body.motion.remove_drift)
     garment_rings: int = 24  # garment mesh rows from waist to hem
     garment_segments: int = 64  # garment mesh columns around the body
     rig: str = "cmu_mb"  # anny rig
+
+    def check(self) -> None:
+        bad = [s for s in self.augment_speeds if not s > 0 or s == 1.0]
+        if bad:
+            raise SmagaError(f"synth.augment_speeds: {bad}: each must be > 0 and not 1 (the clip itself)")

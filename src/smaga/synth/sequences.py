@@ -9,7 +9,8 @@ import numpy as np
 import torch
 from scipy.spatial import cKDTree
 
-from smaga.body import BodyModel, Motion, load_motion, pose_body, resample, skin, time_scale, with_rest_prefix
+from smaga.body import (BodyModel, Motion, load_motion, mirror, pose_body, remove_drift, resample, skin, time_scale,
+                        with_rest_prefix)
 from smaga.synth.cloth import SecondaryMotion, secondary_motion_stat, simulate
 from smaga.synth.config import SubjectConfig, SynthConfig
 from smaga.synth.garment import Garment
@@ -20,11 +21,13 @@ class ClipPlan:
     split: str  # train | test_pose | ood (test_view reuses the train sequences)
     spec: str  # DeepMimic clip name or .bvh path
     speed: float  # time scale (>1 = faster)
+    mirrored: bool = False  # mirrored through the body's sagittal plane (a training augmentation)
 
     @property
     def name(self) -> str:
         stem = self.spec.rsplit("/", 1)[-1].removesuffix(".bvh")
-        return f"{self.split}_{stem}" + ("" if self.speed == 1.0 else f"_x{self.speed:g}")
+        return (f"{self.split}_{stem}" + ("" if self.speed == 1.0 else f"_x{self.speed:g}")
+                + ("_mirror" if self.mirrored else ""))
 
 
 @dataclass
@@ -38,21 +41,30 @@ class SimSequence:
     unskinned_speed: float  # m/s: hem motion that skinning to the nearest body vertices does not explain
 
 
-def plan_clips(subject: SubjectConfig) -> list[ClipPlan]:
+def plan_clips(subject: SubjectConfig, synth: SynthConfig) -> list[ClipPlan]:
+    """Every sequence of the benchmark: each training clip, its retimed copies (`synth.augment_speeds`) and its
+    mirrored copy (`synth.augment_mirror`); then test_pose and ood, never augmented."""
     m = subject.motion
+    train = [ClipPlan("train", c, 1.0) for c in m.train]
+    train += [ClipPlan("train", c, s) for c in m.train for s in synth.augment_speeds]
+    train += [ClipPlan("train", c, 1.0, mirrored=True) for c in m.train if synth.augment_mirror]
     return (
-        [ClipPlan("train", c, 1.0) for c in m.train]
+        train
         + [ClipPlan("test_pose", c, 1.0) for c in m.test_pose]
         + [ClipPlan("ood", c, m.ood_speed) for c in m.ood]
     )
 
 
 def build_motion(plan: ClipPlan, body: BodyModel, synth: SynthConfig) -> Motion:
-    """Retarget, speed up (ood), resample to the preset fps, cut, and prefix the settled rest pose."""
+    """Retarget, mirror, retime, resample to the preset fps, cut, remove the root drift, prefix the rest pose."""
     motion = load_motion(plan.spec, body)
+    if plan.mirrored:
+        motion = mirror(motion)
     if plan.speed != 1.0:
         motion = time_scale(motion, plan.speed)
     motion = resample(motion, synth.fps).cut(synth.max_frames_per_clip)
+    if synth.remove_drift:
+        motion = remove_drift(motion)
     return with_rest_prefix(motion, synth.settle_frames, synth.blend_frames)
 
 
@@ -89,5 +101,6 @@ def simulate_sequence(plan: ClipPlan, body: BodyModel, garment: Garment, subject
 
 def summary(seq: SimSequence) -> dict:
     return {"name": seq.plan.name, "clip": seq.plan.spec, "split": seq.plan.split, "speed": seq.plan.speed,
+            "mirrored": seq.plan.mirrored,
             "frames": int(seq.motion.num_frames), "secondary_motion": asdict(seq.secondary),
             "unskinned_hem_speed": seq.unskinned_speed}

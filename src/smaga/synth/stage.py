@@ -18,22 +18,43 @@ from smaga.body import BodyModel, load_body
 from smaga.config import SmagaConfig
 from smaga.io.atomic import atomic_dir
 from smaga.io.subject import Camera, Poses, Sequence, Split, SubjectWriter
-from smaga.scene import SKIN_COLOR, Mesh, Texture, render_meshes
+from smaga.scene import Layered, Mesh, Texture, render_meshes
 from smaga.synth.cameras import frame_cameras
 from smaga.synth.contact_sheet import write_contact_sheet
 from smaga.synth.garment import Garment, make_garment
 from smaga.synth.sequences import SimSequence, plan_clips, simulate_sequence, summary
 
-GARMENT_TEXTURE = Texture("checker", color_a=(0.80, 0.20, 0.15), color_b=(0.95, 0.85, 0.55), frequency=6.0)
+# Prints at two scales each, so that motion shows in the pixels (every feature is >= 4 px at the default
+# resolution on the framed subject: docs/benchmark.md). The garment: checker squares of 1/12 of its length and
+# bands of 1/4 of it. The body, a printed suit in the rest pose's (x, z) plane: bands 7 cm tall, stripes 15 cm wide.
+GARMENT_TEXTURE = Layered(
+    Texture("checker", color_a=(0.80, 0.20, 0.15), color_b=(0.95, 0.85, 0.55), frequency=6.0),
+    Texture("stripes", color_a=(0.15, 0.10, 0.30), color_b=(1.0, 1.0, 1.0), frequency=2.0, angle_deg=90.0),
+    weight=0.3)
+BODY_TEXTURE = Layered(
+    Texture("stripes", color_a=(0.15, 0.20, 0.45), color_b=(0.75, 0.80, 0.90), frequency=7.0, angle_deg=90.0),
+    Texture("stripes", color_a=(0.90, 0.55, 0.20), color_b=(0.20, 0.20, 0.20), frequency=3.3),
+    weight=0.35)
 
 
-def make_splits(seqs: list[SimSequence], offsets: list[int], n_views: int, stride: int) -> dict[str, Split]:
-    """Frame indices per split on the global timeline; test_view = every `stride`-th train frame, held-out cams."""
+def body_uv(rest_vertices: np.ndarray) -> np.ndarray:
+    """[V, 2] texture coordinates of the body's print: the rest pose's (x, z) in metres (a planar projection,
+    so the print has no seam)."""
+    return np.asarray(rest_vertices, np.float64)[:, [0, 2]]
+
+
+def make_splits(seqs: list[SimSequence], offsets: list[int], n_views: int, stride: int, rest: int) -> dict[str, Split]:
+    """Frame indices per split on the global timeline; test_view = every `stride`-th train frame, held-out cams.
+
+    The first `rest` frames of every sequence (its settle and blend frames) are unscored.
+    """
     by_split: dict[str, list[Sequence]] = {"train": [], "test_pose": [], "ood": []}
     for seq, t0 in zip(seqs, offsets):
-        by_split[seq.plan.split].append(Sequence(seq.plan.name, list(range(t0, t0 + seq.motion.num_frames))))
+        frames = list(range(t0, t0 + seq.motion.num_frames))
+        by_split[seq.plan.split].append(Sequence(seq.plan.name, frames, frames[:rest]))
     held_out = [f"cam{k:02d}" for k in range(1, n_views)]
-    test_view = [Sequence(s.name, s.frames[::stride]) for s in by_split["train"]]
+    test_view = [Sequence(s.name, s.frames[::stride], [t for t in s.frames[::stride] if t in s.unscored])
+                 for s in by_split["train"]]
     return {
         "train": Split(["cam00"], by_split["train"]),
         "test_pose": Split(["cam00"], by_split["test_pose"]),
@@ -44,9 +65,28 @@ def make_splits(seqs: list[SimSequence], offsets: list[int], n_views: int, strid
 
 def render_frame(body: BodyModel, garment: Garment, body_v: np.ndarray, garment_v: np.ndarray, cam: Camera,
                  ssaa: int) -> tuple[np.ndarray, np.ndarray]:
-    skin = np.broadcast_to(np.asarray(SKIN_COLOR, np.float32), body_v.shape)
-    meshes = [Mesh(body_v, body.faces, colors=skin), Mesh(garment_v, garment.faces, uv=garment.uv, material=0)]
-    return render_meshes(meshes, cam, materials=[GARMENT_TEXTURE], ssaa=ssaa)
+    meshes = [Mesh(body_v, body.faces, uv=body_uv(body.rest_vertices), material=1),
+              Mesh(garment_v, garment.faces, uv=garment.uv, material=0)]
+    return render_meshes(meshes, cam, materials=[GARMENT_TEXTURE, BODY_TEXTURE], ssaa=ssaa)
+
+
+def mask_height(mask: np.ndarray) -> float:
+    """The fraction of the image height the subject spans: rows holding any mask pixel above 0.5."""
+    rows = np.flatnonzero((np.asarray(mask) > 0.5).any(axis=1))
+    return float((rows[-1] - rows[0] + 1) / mask.shape[0]) if len(rows) else 0.0
+
+
+def benchmark_stats(splits: dict[str, Split], seqs: list[SimSequence], heights: dict[int, float]) -> dict:
+    """What the benchmark offers a method (meta.json's "benchmark"): the framing of the training frames (mask
+    height over image height, from the rendered masks) and the scored (moving) frames and clips per split."""
+    train = splits["train"]
+    clips = {k: sorted({s.plan.spec for s in seqs if s.plan.split == k}) for k in ("train", "test_pose", "ood")}
+    return {
+        "train_mask_height_min": min(heights[t] for t in train.frames),
+        "train_mask_height_mean": float(np.mean([heights[t] for t in train.frames])),
+        "scored_frames": {k: len(splits[k].scored) for k in ("train", "test_pose", "ood")},
+        "clips": clips,
+    }
 
 
 def contact_tiles(splits: dict[str, Split], frames: dict[tuple[str, int], np.ndarray]) -> list[tuple[str, np.ndarray]]:
@@ -65,7 +105,7 @@ def run(cfg: SmagaConfig) -> None:
     body = load_body(asdict(subject.phenotype), rig=sc.rig)
     garment = make_garment(body.rest_vertices, body.rest_joints, body.joint_names, subject.garment,
                            rings=sc.garment_rings, segments=sc.garment_segments)
-    plans = plan_clips(subject)
+    plans = plan_clips(subject, sc)
     seqs = [simulate_sequence(p, body, garment, subject, sc) for p in tqdm(plans, desc="simulate", unit="clip")]
     offsets = np.cumsum([0] + [s.motion.num_frames for s in seqs])[:-1].tolist()
     body_v = np.concatenate([s.body_vertices for s in seqs])
@@ -73,7 +113,7 @@ def run(cfg: SmagaConfig) -> None:
     n_views = 1 + sc.n_test_views
     cloud = np.concatenate([body_v[::3, ::7].reshape(-1, 3), garment_v[::3].reshape(-1, 3)])
     cams = frame_cameras(cloud, n_views, sc.resolution, margin=sc.margin)
-    splits = make_splits(seqs, offsets, n_views, sc.test_view_stride)
+    splits = make_splits(seqs, offsets, n_views, sc.test_view_stride, sc.settle_frames + sc.blend_frames)
     sim_s = time.perf_counter() - start
 
     dest = cfg.paths.prepared(subject.name)
@@ -86,12 +126,14 @@ def run(cfg: SmagaConfig) -> None:
         w.splits(splits)
         jobs = sorted({(c, t) for s in splits.values() for c in s.cameras for t in s.frames})
         shown = {(s.cameras[0], t) for s in splits.values() for q in s.sequences[:1] for t in q.frames}
-        kept = {}
+        kept, heights = {}, {}
         for cam, t in tqdm(jobs, desc="render", unit="img"):
             rgb, mask = render_frame(body, garment, body_v[t], garment_v[t], cams[cam], sc.ssaa)
             w.frame(cam, t, rgb, mask)
             if (cam, t) in shown:
                 kept[(cam, t)] = rgb
+            if cam == "cam00":
+                heights[t] = mask_height(mask)
         w.gt(body_vertices=body_v, body_faces=body.faces, garment_vertices=garment_v,
              garment_faces=garment.faces, skinning_weights=body.weights)
         write_contact_sheet(tmp / "contact_sheet.png", contact_tiles(splits, kept), columns=3)
@@ -99,6 +141,7 @@ def run(cfg: SmagaConfig) -> None:
             "generator": "smaga synth", "subject": asdict(subject), "synth": asdict(sc), "seed": cfg.seed,
             "sequences": [summary(s) for s in seqs], "body_vertices": int(body_v.shape[1]),
             "garment_vertices": int(garment_v.shape[1]), "frames": int(len(body_v)),
+            "benchmark": benchmark_stats(splits, seqs, heights),
         })
         w.close()
     # timings go to the log, not meta.json: a file of the output that changes on every run would give the
