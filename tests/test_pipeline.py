@@ -66,7 +66,9 @@ def tiny_repo(built: Built, tmp_path) -> tuple[Path, dict[str, str]]:
 
 def test_dvc_repro_tiny_runs_every_stage_then_is_a_no_op(built):
     stages = set(yaml.safe_load((built.repo / "dvc.yaml").read_text())["stages"])
-    expected = {s for s in stages if s != "evaluate"} | {f"evaluate@{m}" for m in ("smad", "lbs")}
+    methods = yaml.safe_load((built.repo / "params.yaml").read_text())["evaluate"]["methods"]
+    assert set(methods) == {"smad", "lbs", "smad_c0"}
+    expected = {s for s in stages if s != "evaluate"} | {f"evaluate@{m}" for m in methods}
     assert stages_ran(built.first) == expected, built.first[-2000:]
     prepared = built.repo / "data" / "prepared" / "skirt_long"
     assert (built.repo / "reports" / "index.html").is_file()
@@ -134,7 +136,7 @@ def test_an_evaluation_setting_reruns_only_evaluation(tiny_repo):
     repo, env = tiny_repo
     _edit_params(repo, lambda p: p["evaluate"]["motion"].update(spike_factor=3.0))
     out = sh_ok([sys.executable, "-m", "dvc", "repro"], repo, env)
-    assert stages_ran(out) == {"evaluate@smad", "evaluate@lbs", "report"}, out[-2000:]
+    assert stages_ran(out) == {"evaluate@smad", "evaluate@lbs", "evaluate@smad_c0", "report"}, out[-2000:]
 
 
 def test_rerunning_prepare_on_the_same_settings_leaves_everything_after_it_cached(tiny_repo):
