@@ -1,5 +1,5 @@
-# The benchmark generator (schema: smaga.synth.config.SynthConfig); profiles scale it. docs/benchmark.md
-# gives the reason for each size.
+# The benchmark generator (schema: smaga.synth.config.SynthConfig); profiles scale it.
+# docs/prepared_subject.md ("The embedded benchmark") gives the reason for each choice.
 resolution: 256
 ssaa: 2
 fps: 30.0

@@ -41,7 +41,8 @@ class MotionConfig:
 class EvaluateConfig:
     """Which renders to score and how; every field ends up in the `protocol` block of the metrics JSON."""
 
-    methods: list[str] = field(default_factory=lambda: ["smad", "lbs", "smad_c0"])  # folders under data/renders/<subject>/
+    # folders under data/renders/<subject>/; smad first and lbs second: the report and the presets compare them
+    methods: list[str] = field(default_factory=lambda: ["smad", "lbs", "smad_c0"])
     splits: list[str] = field(default_factory=lambda: ["train", "test_pose", "test_view", "ood"])
     mask_mode: str = "full"  # full: every pixel | mask: only pixels in the union of gt mask and render coverage
     background: str = "black"  # the render contract's background; ground-truth frames share it

@@ -25,7 +25,7 @@ from smaga.synth.garment import Garment, make_garment
 from smaga.synth.sequences import SimSequence, plan_clips, simulate_sequence, summary
 
 # Prints at two scales each, so that motion shows in the pixels (every feature is >= 4 px at the default
-# resolution on the framed subject: docs/benchmark.md). The garment: checker squares of 1/12 of its length and
+# resolution on the framed subject: docs/prepared_subject.md). The garment: checker squares of 1/12 of its length and
 # bands of 1/4 of it. The body, a printed suit in the rest pose's (x, z) plane: bands 7 cm tall, stripes 15 cm wide.
 GARMENT_TEXTURE = Layered(
     Texture("checker", color_a=(0.80, 0.20, 0.15), color_b=(0.95, 0.85, 0.55), frequency=6.0),
@@ -63,9 +63,10 @@ def make_splits(seqs: list[SimSequence], offsets: list[int], n_views: int, strid
     }
 
 
-def render_frame(body: BodyModel, garment: Garment, body_v: np.ndarray, garment_v: np.ndarray, cam: Camera,
-                 ssaa: int) -> tuple[np.ndarray, np.ndarray]:
-    meshes = [Mesh(body_v, body.faces, uv=body_uv(body.rest_vertices), material=1),
+def render_frame(body: BodyModel, uv: np.ndarray, garment: Garment, body_v: np.ndarray, garment_v: np.ndarray,
+                 cam: Camera, ssaa: int) -> tuple[np.ndarray, np.ndarray]:
+    """One frame's image and mask; `uv` is `body_uv(body.rest_vertices)`, made once per subject."""
+    meshes = [Mesh(body_v, body.faces, uv=uv, material=1),
               Mesh(garment_v, garment.faces, uv=garment.uv, material=0)]
     return render_meshes(meshes, cam, materials=[GARMENT_TEXTURE, BODY_TEXTURE], ssaa=ssaa)
 
@@ -126,9 +127,9 @@ def run(cfg: SmagaConfig) -> None:
         w.splits(splits)
         jobs = sorted({(c, t) for s in splits.values() for c in s.cameras for t in s.frames})
         shown = {(s.cameras[0], t) for s in splits.values() for q in s.sequences[:1] for t in q.frames}
-        kept, heights = {}, {}
+        kept, heights, uv = {}, {}, body_uv(body.rest_vertices)
         for cam, t in tqdm(jobs, desc="render", unit="img"):
-            rgb, mask = render_frame(body, garment, body_v[t], garment_v[t], cams[cam], sc.ssaa)
+            rgb, mask = render_frame(body, uv, garment, body_v[t], garment_v[t], cams[cam], sc.ssaa)
             w.frame(cam, t, rgb, mask)
             if (cam, t) in shown:
                 kept[(cam, t)] = rgb
