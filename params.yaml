@@ -53,6 +53,7 @@ synth:
   n_test_views: 3
   test_view_stride: 8
   margin: 0.06
+  follow: true
   augment_speeds:
   - 0.8
   augment_mirror: false
@@ -134,7 +135,7 @@ nerf4d:
   w_deform: 10.0
   w_deform_tv: 1.0
   w_deform_time: 1.0
-  iou_stride: 1
+  iou_stride: 4
   log_every: 50
 distill:
   grid_resolution: 128

@@ -18,6 +18,12 @@ def ball_subject(tmp_path_factory) -> Path:
     return make_ball_subject(tmp_path_factory.mktemp("prepared"))
 
 
+@pytest.fixture(scope="package")
+def follow_ball_subject(tmp_path_factory) -> Path:
+    """The ball subject with a training camera that zooms and follows the ball (intrinsics per frame)."""
+    return make_ball_subject(tmp_path_factory.mktemp("prepared"), follow=True)
+
+
 @pytest.fixture()
 def one_thread():
     """One torch intra-op thread for tiny tensors (thread hand-off would dominate, and thrash under load)."""

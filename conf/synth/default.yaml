@@ -13,6 +13,7 @@ margin: 0.06
 augment_speeds: [0.8]
 augment_mirror: false
 remove_drift: true
+follow: true
 garment_rings: 24
 garment_segments: 64
 rig: cmu_mb

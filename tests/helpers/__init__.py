@@ -53,8 +53,23 @@ def render_ball(centre: np.ndarray, radius: float, cam: Camera) -> tuple[np.ndar
     return rgb.astype(np.float32), hit.astype(np.float32)
 
 
-def make_ball_subject(root: Path, size: int = 24, frames_per_seq: int = 6) -> Path:
-    """Write a complete prepared subject: a ball moving on a circle, 2 cameras, all four splits."""
+def zooming(cam: Camera, centres: np.ndarray) -> Camera:
+    """`cam` with intrinsics per frame: zoomed by 1 .. 1.5 over the frames and shifted to centre `centres` [T, 3]
+    (a camera that crops to a moving subject, `Camera.K_frames`)."""
+    T = len(centres)
+    pc = centres @ cam.w2c[:3, :3].T + cam.w2c[:3, 3]
+    uv = pc[:, :2] / pc[:, 2:] * np.diag(cam.K)[:2] + cam.K[:2, 2]
+    Kt = np.repeat(cam.K[None], T, axis=0)
+    s = 1.0 + 0.5 * np.arange(T) / max(1, T - 1)
+    Kt[:, 0, 0] *= s
+    Kt[:, 1, 1] *= s
+    Kt[:, :2, 2] = np.array([cam.width, cam.height]) / 2 - s[:, None] * (uv - cam.K[:2, 2])
+    return Camera(K=cam.K, w2c=cam.w2c, width=cam.width, height=cam.height, K_frames=Kt)
+
+
+def make_ball_subject(root: Path, size: int = 24, frames_per_seq: int = 6, follow: bool = False) -> Path:
+    """Write a complete prepared subject: a ball moving on a circle, 2 cameras, all four splits; with `follow`,
+    the training camera zooms in and keeps the ball centred (intrinsics per frame, `zooming`)."""
     cams = {
         "cam00": look_at_camera(np.array([0.0, -3.0, 1.0]), np.array([0.0, 0.0, 1.0]), size),
         "cam01": look_at_camera(np.array([3.0, 0.0, 1.0]), np.array([0.0, 0.0, 1.0]), size),
@@ -63,6 +78,8 @@ def make_ball_subject(root: Path, size: int = 24, frames_per_seq: int = 6) -> Pa
     T = frames_per_seq * len(names)
     phase = np.concatenate([np.linspace(0, 1, frames_per_seq) * (1 + 0.5 * k) for k in range(len(names))])
     centres = np.stack([0.3 * np.sin(phase), np.zeros(T), 1.0 + 0.1 * np.cos(phase)], -1)
+    if follow:
+        cams["cam00"] = zooming(cams["cam00"], centres)
     seqs = [Sequence(n, list(range(k * frames_per_seq, (k + 1) * frames_per_seq))) for k, n in enumerate(names)]
     splits = {
         "train": Split(["cam00"], seqs[:2]),
@@ -77,7 +94,7 @@ def make_ball_subject(root: Path, size: int = 24, frames_per_seq: int = 6) -> Pa
                   rot, centres.astype(np.float32))
     sphere = np.random.default_rng(0).normal(size=(200, 3))
     sphere = 0.25 * sphere / np.linalg.norm(sphere, axis=1, keepdims=True)
-    dest = root / "ball"
+    dest = root / ("ball_follow" if follow else "ball")
     with atomic_dir(dest) as tmp:
         w = SubjectWriter(tmp)
         w.cameras(cams, fps=30.0)
@@ -86,7 +103,7 @@ def make_ball_subject(root: Path, size: int = 24, frames_per_seq: int = 6) -> Pa
         for name, split in splits.items():
             for cam in split.cameras:
                 for t in split.frames:
-                    rgb, mask = render_ball(centres[t], 0.25, cams[cam])
+                    rgb, mask = render_ball(centres[t], 0.25, cams[cam].at(t))
                     w.frame(cam, t, rgb, mask)
         verts = (centres[:, None] + sphere[None]).astype(np.float32)
         w.gt(body_vertices=verts[:, :100], garment_vertices=verts[:, 100:],

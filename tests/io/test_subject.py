@@ -24,6 +24,33 @@ def test_ball_subject_reads_back(ball_subject):
     assert s.gt("garment_vertices").shape == (poses.rotations.shape[0], 100, 3)
 
 
+def test_per_frame_intrinsics_read_back(follow_ball_subject):
+    s = PreparedSubject(follow_ball_subject)
+    cam, poses = s.cameras()["cam00"], s.poses()
+    assert cam.K_frames.shape == (poses.rotations.shape[0], 3, 3)
+    frames = s.splits()["train"].frames
+    np.testing.assert_array_equal(cam.Ks(frames), cam.K_frames[frames])
+    assert cam.at(frames[-1]).K[0, 0] > cam.at(frames[0]).K[0, 0]  # it zooms in
+    for t in (frames[0], frames[-1]):
+        # the frame is the ball seen by the camera as it was at t (not its fixed K)
+        ref_rgb, _ = render_ball(poses.transl[t].astype(np.float64), 0.25, cam.at(t))
+        assert np.abs(s.frame("cam00", t) - ref_rgb).max() <= 0.5 / 255 + 1e-6
+    fixed = s.cameras()["cam01"]
+    assert fixed.K_frames is None and fixed.at(3) is fixed
+
+
+def test_bad_per_frame_intrinsics_name_the_file(follow_ball_subject, tmp_path):
+    bad = tmp_path / "bad"
+    shutil.copytree(follow_ball_subject, bad)
+    doc = json.loads((bad / "cameras.json").read_text())
+    doc["cameras"]["cam00"]["K_frames"] = [[1.0, 0.0, 0.5]] * 3
+    (bad / "cameras.json").write_text(json.dumps(doc))
+    with pytest.raises(SmagaError, match=r"cameras.json: camera cam00: .*K_frames \(3, 3\)"):
+        PreparedSubject(bad).cameras()
+    with pytest.raises(SmagaError, match="frame 99 outside"):
+        PreparedSubject(follow_ball_subject).cameras()["cam00"].at(99)
+
+
 def test_missing_file_names_it(ball_subject, tmp_path):
     bad = tmp_path / "bad"
     shutil.copytree(ball_subject, bad)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from smaga.errors import SmagaError
-from smaga.synth.cameras import frame_cameras, look_at, orbit_cameras, project
+from smaga.synth.cameras import follow_cameras, frame_cameras, look_at, orbit_cameras, project
 
 
 def _centre(cam) -> np.ndarray:
@@ -84,6 +84,46 @@ def test_frame_cameras_azimuths_and_front_camera():
         assert d[2] == pytest.approx(0.0, abs=1e-9)
 
 
+def _crouching_cloud(T: int = 5) -> tuple[np.ndarray, np.ndarray]:
+    """Two point sets over T frames: a body that shrinks to 40 % of its height and drifts sideways."""
+    rng = np.random.default_rng(7)
+    base = rng.uniform(-1, 1, (300, 3)) * [0.25, 0.15, 0.9] + [0, 0, 0.9]
+    frames = []
+    for t, k in enumerate(np.linspace(1.0, 0.4, T)):
+        frames.append(base * [1, 1, k] + [0.3 * t / T, 0, 0])
+    frames = np.stack(frames)
+    return frames[:, :200], frames[:, 200:]
+
+
+@pytest.mark.parametrize("size,margin", [((64, 64), 0.06), ((96, 64), 0.1), ((48, 80), 0.0)])
+def test_follow_cameras_crop_every_frame_to_the_subject(size, margin):
+    body, garment = _crouching_cloud()
+    pts_all = np.concatenate([body, garment], axis=1)
+    fixed = frame_cameras(pts_all.reshape(-1, 3), 3, size, margin=0.05)
+    cams = follow_cameras(fixed, [body, garment], margin)
+    W, H = size
+    for name, cam in cams.items():
+        assert cam.K_frames.shape == (len(body), 3, 3)
+        np.testing.assert_array_equal(cam.K, fixed[name].K)  # the fixed camera stays the camera's K
+        for t in range(len(body)):
+            view = cam.at(t)
+            np.testing.assert_array_equal(view.w2c, fixed[name].w2c)
+            px, _ = project(pts_all[t], view)
+            lo, hi = px.min(0), px.max(0)
+            # the box is centred and fits with the margin, touching it on one side (the largest zoom that fits)
+            np.testing.assert_allclose(0.5 * (lo + hi), [W / 2, H / 2], atol=1e-9)
+            fill = (hi - lo) / np.array([W, H])
+            assert (fill <= 1 - 2 * margin + 1e-9).all() and fill.max() == pytest.approx(1 - 2 * margin)
+            # a crop of the fixed view: the same projection, scaled about the box centre (an independent oracle)
+            q, _ = project(pts_all[t], fixed[name])
+            s = view.K[0, 0] / fixed[name].K[0, 0]
+            qc = 0.5 * (q.min(0) + q.max(0))
+            np.testing.assert_allclose(px, s * (q - qc) + [W / 2, H / 2], atol=1e-9)
+    # the crouch is zoomed in, not left small: the zoom grows as the cloud shrinks
+    zoom = cams["cam00"].K_frames[:, 0, 0]
+    assert (np.diff(zoom) > 0).all()
+
+
 def test_camera_input_errors():
     pts = np.zeros((4, 3))
     with pytest.raises(SmagaError):
@@ -100,5 +140,14 @@ def test_camera_input_errors():
         orbit_cameras(np.zeros(3), 2.0, 0.0, [0], 40.0, 0)
     with pytest.raises(SmagaError):
         look_at(np.array([0, 0, 2.0]), np.zeros(3))  # straight down: undefined roll
+    body, garment = _crouching_cloud()
+    fixed = frame_cameras(np.concatenate([body, garment], axis=1).reshape(-1, 3), 1, 32)
+    with pytest.raises(SmagaError):
+        follow_cameras(fixed, [body, garment], margin=0.5)
+    with pytest.raises(SmagaError, match="behind the camera"):
+        behind = _centre(fixed["cam00"]) - fixed["cam00"].w2c[2, :3]  # a metre behind, on the optical axis
+        follow_cameras(fixed, [np.broadcast_to(behind, body.shape)], margin=0.1)
+    with pytest.raises(SmagaError, match="frame 5 outside"):
+        follow_cameras(fixed, [body], 0.1)["cam00"].at(5)
     with pytest.raises(AssertionError):
         project(np.zeros((3, 2)), orbit_cameras(np.zeros(3), 2.0, 0.0, [0], 40.0, 32)["cam00"])

@@ -58,6 +58,10 @@ def test_tiny_synth_writes_a_complete_subject(preset, tmp_path):
         for cam in split.cameras:
             mask = s.mask(cam, split.frames[-1])
             assert 0.02 < mask.mean() < 0.6, f"{cam}: subject covers {mask.mean():.3f} of the image"
+    # every camera crops to the subject on every frame: the training masks fill the frame's height
+    assert all(c.K_frames is not None and c.K_frames.shape == (T, 3, 3) for c in cams.values())
+    bench = s.meta()["benchmark"]
+    assert bench["train_mask_height_min"] >= 0.65, bench
     assert (s.root / "contact_sheet.png").is_file()
 
 

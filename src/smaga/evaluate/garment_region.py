@@ -32,4 +32,4 @@ class GarmentRegions:
         c = self.cameras[cam]
         if self.n_garment_faces == 0:  # a subject without a garment mesh (the test ball): no garment pixel
             return np.zeros((c.height, c.width), bool)
-        return self.scene.fragments(c, t).face_id >= self.scene.n_body_faces
+        return self.scene.fragments(c.at(t), t).face_id >= self.scene.n_body_faces

@@ -29,13 +29,12 @@ MM = 1000.0
 TIE_EPS = 1e-3  # metres added to each tie distance, so a centre on the vertex does not take an infinite weight
 
 
-def _nearest_mean(queries: np.ndarray, points: np.ndarray) -> float:
-    """Mean distance from each of `queries` [Q, 3] to its nearest neighbour in `points` [P, 3] (metres)."""
+def _nearest_mean(queries: np.ndarray, tree: cKDTree) -> float:
+    """Mean distance from each of `queries` [Q, 3] to its nearest neighbour among the tree's points (metres)."""
     assert queries.ndim == 2 and queries.shape[1] == 3, f"queries {queries.shape} != [Q, 3]"
-    assert points.ndim == 2 and points.shape[1] == 3 and len(points), f"points {points.shape} != [P>0, 3]"
     if not len(queries):
         return 0.0
-    dist, _ = cKDTree(points).query(queries, k=1)
+    dist, _ = tree.query(queries, k=1, workers=-1)  # exact at any worker count: queries are independent
     return float(dist.mean())
 
 
@@ -49,10 +48,11 @@ def frame_errors(centres: np.ndarray, garment: np.ndarray, body: np.ndarray) -> 
     """
     assert centres.ndim == 2 and centres.shape[1] == 3 and len(centres), f"centres {centres.shape} != [N>0, 3]"
     surface = np.concatenate([garment, body]).astype(np.float64)
+    tree = cKDTree(centres.astype(np.float64))  # built once for both coverage queries
     return {
-        "garment_error_mm": MM * _nearest_mean(garment.astype(np.float64), centres.astype(np.float64)),
-        "body_error_mm": MM * _nearest_mean(body.astype(np.float64), centres.astype(np.float64)),
-        "centre_error_mm": MM * _nearest_mean(centres.astype(np.float64), surface),
+        "garment_error_mm": MM * _nearest_mean(garment.astype(np.float64), tree),
+        "body_error_mm": MM * _nearest_mean(body.astype(np.float64), tree),
+        "centre_error_mm": MM * _nearest_mean(centres.astype(np.float64), cKDTree(surface)),
     }
 
 

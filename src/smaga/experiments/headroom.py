@@ -205,9 +205,9 @@ def run(cfg: SmagaConfig, exp: Config) -> dict[str, dict[str, float]]:
     # per split, loaded once for every mode: (frame, viewmats, Ks, targets [C, H, W, 3]) and the image size
     views: dict[str, tuple[list[tuple[int, Tensor, Tensor, Tensor]], int, int]] = {}
     for s, split in splits.items():
-        vm, K, w, h = camera_tensors(cams, split.cameras, "cpu")
-        views[s] = ([(t, vm, K, torch.as_tensor(np.stack([subject.frame(c, t) for c in split.cameras])))
-                     for seq in split.sequences for t in seq.frames], w, h)
+        vm, K, w, h = camera_tensors(cams, split.cameras, split.frames, "cpu")
+        views[s] = ([(t, vm, K[i], torch.as_tensor(np.stack([subject.frame(c, t) for c in split.cameras])))
+                     for i, t in enumerate(split.frames)], w, h)
     results: dict[str, dict[str, float]] = {}
     for mode in modes:
         def frames_of(s: str) -> list[tuple[Tensor, Tensor, Tensor, Tensor, Tensor]]:

@@ -3,7 +3,8 @@
     <root>/data/prepared/<subject>/
       frames/<cam>/<t:05d>.png   8-bit sRGB RGB, black background
       masks/<cam>/<t:05d>.png    8-bit, 255 = person
-      cameras.json               {"fps", "convention": "opencv", "cameras": {cam: {K, w2c, width, height}}}
+      cameras.json               {"fps", "convention": "opencv", "cameras": {cam: {K, w2c, width, height,
+                                 "K_frames" (optional): [T, 3, 3] intrinsics per global frame}}}
       poses.npz                  joint_names [J], parents [J], rest_joints [J,3], rotations [T,J,3]
                                  (local axis-angle, joint 0 = global orientation), transl [T,3]
       splits.json                {split: {"cameras": [...], "sequences": [{"name", "frames": [...]}]}}
@@ -36,9 +37,32 @@ class Camera:
     w2c: np.ndarray  # [4, 4] world-to-camera
     width: int
     height: int
+    # [T, 3, 3] intrinsics per global frame, or None: a camera that follows the subject by cropping to it (a
+    # zoom and a principal-point shift per frame, as monocular pipelines crop every frame to the person)
+    K_frames: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        if self.K_frames is not None:
+            assert self.K_frames.ndim == 3 and self.K_frames.shape[1:] == (3, 3), \
+                f"K_frames {self.K_frames.shape} != [T, 3, 3]"
+
+    def at(self, t: int) -> Camera:
+        """The camera as it was at global frame `t` (itself when its intrinsics do not change)."""
+        if self.K_frames is None:
+            return self
+        if not 0 <= t < len(self.K_frames):
+            raise SmagaError(f"camera: frame {t} outside the {len(self.K_frames)} frames of its K_frames")
+        return Camera(K=self.K_frames[t], w2c=self.w2c, width=self.width, height=self.height)
+
+    def Ks(self, frames: list[int]) -> np.ndarray:
+        """[F, 3, 3] intrinsics at the global frames `frames`."""
+        return np.stack([self.at(t).K for t in frames]) if frames else np.zeros((0, 3, 3))
 
     def to_json(self) -> dict[str, Any]:
-        return {"K": self.K.tolist(), "w2c": self.w2c.tolist(), "width": self.width, "height": self.height}
+        doc = {"K": self.K.tolist(), "w2c": self.w2c.tolist(), "width": self.width, "height": self.height}
+        if self.K_frames is not None:
+            doc["K_frames"] = np.round(self.K_frames, 6).tolist()
+        return doc
 
 
 @dataclass
@@ -183,11 +207,15 @@ class PreparedSubject:
         for cam, c in doc.get("cameras", {}).items():
             try:
                 K, w2c = np.asarray(c["K"], np.float64), np.asarray(c["w2c"], np.float64)
-                out[cam] = Camera(K=K, w2c=w2c, width=int(c["width"]), height=int(c["height"]))
+                Kt = np.asarray(c["K_frames"], np.float64) if "K_frames" in c else None
+                size = int(c["width"]), int(c["height"])
             except (KeyError, TypeError, ValueError) as err:
                 raise SmagaError(f"{self.root / 'cameras.json'}: camera {cam}: bad entry ({err})") from None
-            if K.shape != (3, 3) or w2c.shape != (4, 4):
-                raise SmagaError(f"{self.root / 'cameras.json'}: camera {cam}: K {K.shape}, w2c {w2c.shape}")
+            bad_kt = Kt is not None and (Kt.ndim != 3 or Kt.shape[1:] != (3, 3))
+            if K.shape != (3, 3) or w2c.shape != (4, 4) or bad_kt:
+                raise SmagaError(f"{self.root / 'cameras.json'}: camera {cam}: K {K.shape}, w2c {w2c.shape}"
+                                 + (f", K_frames {Kt.shape} (expected [T, 3, 3])" if Kt is not None else ""))
+            out[cam] = Camera(K=K, w2c=w2c, width=size[0], height=size[1], K_frames=Kt)
         if not out:
             raise SmagaError(f"{self.root / 'cameras.json'}: no cameras")
         return out

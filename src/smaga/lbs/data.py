@@ -16,7 +16,7 @@ from smaga.lbs.skinning import bone_transforms
 @dataclass
 class CameraTensors:
     viewmat: torch.Tensor  # [4, 4] world-to-camera (OpenCV)
-    K: torch.Tensor  # [3, 3] intrinsics in pixels
+    K: torch.Tensor  # [F, 3, 3] intrinsics in pixels at each of the frames the tensors were made for
     width: int
     height: int
 
@@ -57,13 +57,14 @@ def driving(subject: PreparedSubject, frames: list[int], canonical: int) -> Driv
     return Driving(list(frames), bone_transforms(poses, frames, canonical), rot)
 
 
-def camera(subject: PreparedSubject, cam: str) -> CameraTensors:
+def camera(subject: PreparedSubject, cam: str, frames: list[int]) -> CameraTensors:
+    """The camera's tensors at the global `frames` (K per frame: a camera that crops has its own at each)."""
     cams = subject.cameras()
     if cam not in cams:
         raise SmagaError(f"{subject.root / 'cameras.json'}: camera '{cam}' (named in splits.json) is missing")
     c = cams[cam]
-    return CameraTensors(torch.as_tensor(c.w2c, dtype=torch.float32), torch.as_tensor(c.K, dtype=torch.float32),
-                         c.width, c.height)  # fmt: skip
+    return CameraTensors(torch.as_tensor(c.w2c, dtype=torch.float32),
+                         torch.as_tensor(c.Ks(frames), dtype=torch.float32), c.width, c.height)  # fmt: skip
 
 
 @dataclass
@@ -84,7 +85,7 @@ def train_views(subject: PreparedSubject, split: Split, canonical: int) -> Train
     """Load the train split: its cameras, every frame's image and the frames' bone transforms."""
     frames = split.frames
     drive = driving(subject, frames, canonical)
-    cams = {c: camera(subject, c) for c in split.cameras}
+    cams = {c: camera(subject, c, frames) for c in split.cameras}
     views = [(c, k) for c in split.cameras for k in range(len(frames))]
     images = []
     for c, k in views:

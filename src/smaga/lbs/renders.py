@@ -37,7 +37,7 @@ def render_split(model: LbsAvatar, subject: PreparedSubject, split_name: str, ca
         raise SmagaError(f"{subject.root / 'splits.json'}: split '{split_name}' (lbs.render_splits) not found")
     split = splits[split_name]
     drive = driving(subject, split.frames, canonical)
-    cams = {c: camera(subject, c) for c in split.cameras}
+    cams = {c: camera(subject, c, split.frames) for c in split.cameras}
     centres = np.zeros((len(split.frames), model.n_gaussians, 3), np.float32)
     scores = []
     for k, t in enumerate(split.frames):
@@ -45,7 +45,7 @@ def render_split(model: LbsAvatar, subject: PreparedSubject, split_name: str, ca
         centres[k] = posed.means.cpu().numpy()
         for cam_id, cam in cams.items():
             out = render(posed.means, posed.quats, posed.scales, posed.opacities, posed.colors,
-                         cam.viewmat.to(device), cam.K.to(device), cam.width, cam.height, config=rcfg)  # fmt: skip
+                         cam.viewmat.to(device), cam.K[k].to(device), cam.width, cam.height, config=rcfg)  # fmt: skip
             img = out.image.clamp(0, 1).cpu().numpy()
             folder = dest / cam_id
             folder.mkdir(parents=True, exist_ok=True)

@@ -67,7 +67,9 @@ class NeRF4DConfig:
     w_deform_tv: float = 1.0  # spatial smoothness of the offsets: a garment moves as a sheet, not as dust
     w_deform_time: float = 1.0  # second difference of the offsets along time: no jerks between frames
     # evaluation and logging
-    iou_stride: int = 1  # every k-th training frame rendered for the silhouette IoU
+    # every k-th training frame rendered for the silhouette IoU (a diagnostic: at 1 it took about 4 of the
+    # stage's 8 minutes over the default subject's 809 training frames, docs/experiments/benchmark-capture.md)
+    iou_stride: int = 4
     log_every: int = 50  # DVCLive step every k iterations
 
     def check(self) -> None:

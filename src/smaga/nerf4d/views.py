@@ -57,9 +57,10 @@ def load_views(subject: PreparedSubject, warp: SkeletonWarp, cameras: list[str])
         raise SmagaError(f"{subject.root / 'cameras.json'}: training cameras {missing} not defined")
     cams, times, rgb, mask, origins, dirs = [], [], [], [], [], []
     for cam in cameras:
-        o, d = pixel_dirs(all_cams[cam])
         for i, t in enumerate(warp.frames):
-            cams.append(all_cams[cam])
+            view = all_cams[cam].at(t)  # a camera that crops to the subject has its own intrinsics per frame
+            o, d = pixel_dirs(view)
+            cams.append(view)
             times.append(i)
             rgb.append(subject.frame(cam, t))
             m = subject.mask(cam, t)

@@ -4,7 +4,7 @@
 The public API (what experiments and other stages may import; `smaga train-smad` is the stage):
     sim = build_model(cfg.smad, graph, subject, [c.clip for c in train_clips(subject, "cpu")], seed, "cpu")
     frames = rollout_sequence(sim, clip_of(subject, seq, "cpu").drv)   # NodeGaussians per frame, from rest
-    vm, K, w, h = camera_tensors(subject.cameras(), ["cam0"], "cpu")
+    vm, K, w, h = camera_tensors(subject.cameras(), ["cam00"], seq.frames, "cpu")  # K [F, C, 3, 3] per frame
     images = render_frames(frames, vm, K, w, h, cfg.render)             # [F, C, H, W, 3] through smaga.render
 """
 

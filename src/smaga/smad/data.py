@@ -51,13 +51,15 @@ def load_targets(subject: PreparedSubject, cams: list[str], clip: Clip) -> Tenso
     return torch.from_numpy(np.stack([np.stack(row) for row in imgs]))
 
 
-def camera_tensors(cams: dict[str, Camera], names: list[str], device: str) -> tuple[Tensor, Tensor, int, int]:
-    """viewmats [C, 4, 4], Ks [C, 3, 3] and the (shared) width, height of named cameras."""
+def camera_tensors(cams: dict[str, Camera], names: list[str], frames: list[int], device: str
+                   ) -> tuple[Tensor, Tensor, int, int]:
+    """viewmats [C, 4, 4], Ks [F, C, 3, 3] at the global `frames` and the (shared) width, height of named
+    cameras (a camera that crops to the subject has intrinsics per frame: `Camera.K_frames`)."""
     sizes = {(cams[c].width, cams[c].height) for c in names}
     if len(sizes) != 1:
         raise SmagaError(f"cameras {names}: differing image sizes {sorted(sizes)}")
     vm = torch.tensor(np.stack([cams[c].w2c for c in names]), dtype=torch.float32, device=device)
-    K = torch.tensor(np.stack([cams[c].K for c in names]), dtype=torch.float32, device=device)
+    K = torch.tensor(np.stack([cams[c].Ks(frames) for c in names], axis=1), dtype=torch.float32, device=device)
     (w, h), = sizes
     return vm, K, w, h
 

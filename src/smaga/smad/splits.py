@@ -35,12 +35,12 @@ def render_splits(sim: Smad, subject: PreparedSubject, dest: Path, render_cfg: A
             if name not in splits:
                 continue
             split = splits[name]
-            vm, K, w, h = camera_tensors(cams, split.cameras, device)
             centres = []
             for seq in split.sequences:
                 clip = clip_of(subject, seq, device)
                 frames = rollout_sequence(sim, clip.drv)
                 picked = [frames[t - clip.first] for t in clip.outputs]
+                vm, K, w, h = camera_tensors(cams, split.cameras, clip.outputs, device)
                 images = render_frames(picked, vm, K, w, h, render_cfg).clamp(0, 1).cpu().numpy()
                 for k, t in enumerate(clip.outputs):
                     for c, cam in enumerate(split.cameras):

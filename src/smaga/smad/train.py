@@ -29,7 +29,7 @@ class TrainClip:
     clip: Clip
     targets: Tensor  # [T, C, H, W, 3] every frame of the clip from the training cameras
     viewmats: Tensor  # [C, 4, 4]
-    Ks: Tensor  # [C, 3, 3]
+    Ks: Tensor  # [T, C, 3, 3] every frame's intrinsics
     width: int
     height: int
 
@@ -40,12 +40,12 @@ def train_clips(subject: PreparedSubject, device: str) -> list[TrainClip]:
     if split is None or not split.sequences:
         raise SmagaError(f"{subject.root / 'splits.json'}: no train split")
     cams = subject.cameras()
-    vm, K, w, h = camera_tensors(cams, split.cameras, device)
     out = []
     for seq in split.sequences:
         clip = clip_of(subject, seq, device)
         if clip.outputs != list(range(clip.first, clip.first + clip.drv.n_frames)):
             raise SmagaError(f"{subject.root / 'splits.json'}: train sequence '{seq.name}' is not consecutive")
+        vm, K, w, h = camera_tensors(cams, split.cameras, clip.outputs, device)
         out.append(TrainClip(clip, load_targets(subject, split.cameras, clip), vm, K, w, h))
     return out
 
@@ -121,7 +121,7 @@ class Trainer:
         if self.traj is not None:
             state.r = self.traj.residual(k, t)
         g = self.sim.gaussians(tc.clip.drv, state, None)
-        images = render_frames([g], tc.viewmats, tc.Ks, tc.width, tc.height, self.render_cfg)
+        images = render_frames([g], tc.viewmats, tc.Ks[[t]], tc.width, tc.height, self.render_cfg)
         rgb = rgb_l1(images, tc.targets[[t]].to(images.device))
         if self.traj is None:
             return {"rgb": rgb, "total": rgb}, 1.0
@@ -141,7 +141,7 @@ class Trainer:
             state = self.sim.initial_state(0)
         n = min(window_length(self.cfg, self.iteration), T - 1 - state.frame)
         ro = rollout(self.sim, tc.clip.drv, state, n, include_start=False, noise=self._noise)
-        images = render_frames(ro.gaussians, tc.viewmats, tc.Ks, tc.width, tc.height, self.render_cfg)
+        images = render_frames(ro.gaussians, tc.viewmats, tc.Ks[ro.frames], tc.width, tc.height, self.render_cfg)
         rgb = rgb_l1(images, tc.targets[ro.frames].to(images.device))
         self.cursors[k] = ro.state.detach()
         reg = regularisers(self.sim, ro)

@@ -164,6 +164,48 @@ def frame_cameras(
     return cams
 
 
+def follow_cameras(cams: dict[str, Camera], clouds: Sequence[np.ndarray], margin: float) -> dict[str, Camera]:
+    """The rig's cameras cropping to the subject on every frame: per-frame intrinsics (`Camera.K_frames`).
+
+    Frame t of a camera is its fixed view cropped to the bounding box of the clouds' points at t, grown to leave
+    `margin` of the side free and scaled to fill the image: a zoom by s and a principal-point shift, so the
+    camera centre and the perspective are those of the fixed camera. That is what a monocular pipeline does when
+    it crops every frame of a video to the person (a crouch or a lean is zoomed in, not left small). The crop
+    keeps the image's aspect: s is the largest scale at which the box fits both sides.
+
+    Args:
+        cams: the fixed cameras (`frame_cameras`), none of them cropping already.
+        clouds: point sets [T, N_k, 3] over the same T frames (every body and garment vertex: their box is the
+            mask's, the mesh lying inside its vertices' box).
+        margin: free border per side, as a fraction of the image width / height, in [0, 0.5).
+
+    Returns:
+        The same cameras with K_frames [T, 3, 3]; K stays the fixed camera's.
+    """
+    T = len(clouds[0])
+    assert all(c.ndim == 3 and c.shape[0] == T and c.shape[2] == 3 for c in clouds), \
+        f"clouds {[c.shape for c in clouds]} != [T, N_k, 3] over {T} frames"
+    if not 0.0 <= margin < 0.5:
+        raise SmagaError(f"follow_cameras: margin {margin} must be in [0, 0.5)")
+    out = {}
+    for name, cam in cams.items():
+        assert cam.K_frames is None, f"camera {name} already has per-frame intrinsics"
+        Kt = np.repeat(cam.K[None], T, axis=0)
+        fit = np.array([cam.width, cam.height]) * (1 - 2 * margin)
+        for t in range(T):
+            uv, depth = project(np.concatenate([c[t] for c in clouds]), cam)
+            if not (depth > 0).all():
+                raise SmagaError(f"follow_cameras: camera {name}, frame {t}: points behind the camera")
+            lo, hi = uv.min(0), uv.max(0)
+            s = float(np.min(fit / np.maximum(hi - lo, 1e-9)))
+            centre = 0.5 * (lo + hi)
+            Kt[t, :2, :2] *= s
+            # u' = s (u - cx) + cx' puts the box centre on the image centre: cx' = W/2 - s (u_c - cx)
+            Kt[t, :2, 2] = np.array([cam.width, cam.height]) / 2.0 - s * (centre - cam.K[:2, 2])
+        out[name] = Camera(K=cam.K.copy(), w2c=cam.w2c.copy(), width=cam.width, height=cam.height, K_frames=Kt)
+    return out
+
+
 def project(points: np.ndarray, cam: Camera) -> tuple[np.ndarray, np.ndarray]:
     """Pinhole projection of world points.
 

@@ -94,6 +94,10 @@ class SynthConfig:
     n_test_views: int = 3  # held-out cameras at other azimuths
     test_view_stride: int = 8  # every k-th train frame is rendered from the held-out cameras
     margin: float = 0.06  # free image border around the subject, as a fraction of the image side
+    # every camera crops to the subject on every frame (per-frame intrinsics in cameras.json, as a monocular
+    # pipeline crops each frame to the person): a static rig leaves a crouch or a lean at 0.40 of the frame
+    # height where standing fills 0.63 (docs/experiments/benchmark-capture.md); false = a tripod camera
+    follow: bool = True
     # training-only augmentation: a copy of every training clip at each of these time scales, and (when
     # augment_mirror) a mirrored copy of every training clip; test_pose and ood are never augmented
     augment_speeds: list[float] = field(default_factory=lambda: [0.8])

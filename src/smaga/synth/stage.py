@@ -19,7 +19,7 @@ from smaga.config import SmagaConfig
 from smaga.io.atomic import atomic_dir
 from smaga.io.subject import Camera, Poses, Sequence, Split, SubjectWriter
 from smaga.scene import Layered, Mesh, Texture, render_meshes
-from smaga.synth.cameras import frame_cameras
+from smaga.synth.cameras import follow_cameras, frame_cameras
 from smaga.synth.contact_sheet import write_contact_sheet
 from smaga.synth.garment import Garment, make_garment
 from smaga.synth.sequences import SimSequence, plan_clips, simulate_sequence, summary
@@ -114,6 +114,8 @@ def run(cfg: SmagaConfig) -> None:
     n_views = 1 + sc.n_test_views
     cloud = np.concatenate([body_v[::3, ::7].reshape(-1, 3), garment_v[::3].reshape(-1, 3)])
     cams = frame_cameras(cloud, n_views, sc.resolution, margin=sc.margin)
+    if sc.follow:
+        cams = follow_cameras(cams, [body_v, garment_v], sc.margin)
     splits = make_splits(seqs, offsets, n_views, sc.test_view_stride, sc.settle_frames + sc.blend_frames)
     sim_s = time.perf_counter() - start
 
@@ -129,7 +131,7 @@ def run(cfg: SmagaConfig) -> None:
         shown = {(s.cameras[0], t) for s in splits.values() for q in s.sequences[:1] for t in q.frames}
         kept, heights, uv = {}, {}, body_uv(body.rest_vertices)
         for cam, t in tqdm(jobs, desc="render", unit="img"):
-            rgb, mask = render_frame(body, uv, garment, body_v[t], garment_v[t], cams[cam], sc.ssaa)
+            rgb, mask = render_frame(body, uv, garment, body_v[t], garment_v[t], cams[cam].at(t), sc.ssaa)
             w.frame(cam, t, rgb, mask)
             if (cam, t) in shown:
                 kept[(cam, t)] = rgb
