@@ -13,6 +13,7 @@ stages:
       - src/smaga/synth
       - src/smaga/extract
       - src/smaga/scene
+      - src/smaga/render
       - src/smaga/body
       - src/smaga/io
       - data/raw
@@ -60,6 +61,7 @@ stages:
       - src/smaga/nerf4d/views.py
       - src/smaga/nerf4d/warp.py
       - src/smaga/scene
+      - src/smaga/render
       - src/smaga/body
       - src/smaga/io
       - ${paths.root}/data/prepared/${subject.name}
@@ -189,6 +191,7 @@ stages:
         - src/smaga/runtime.py
         - src/smaga/evaluate
         - src/smaga/scene
+        - src/smaga/render
         - src/smaga/io
         - ${paths.root}/data/prepared/${subject.name}
         - ${paths.root}/data/renders/${subject.name}/${item}

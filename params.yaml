@@ -135,7 +135,7 @@ nerf4d:
   w_deform: 10.0
   w_deform_tv: 1.0
   w_deform_time: 1.0
-  iou_stride: 4
+  iou_stride: 16
   log_every: 50
 distill:
   grid_resolution: 128

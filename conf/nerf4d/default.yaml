@@ -32,5 +32,5 @@ w_time_l1: 0.05
 w_deform: 10.0
 w_deform_tv: 1.0
 w_deform_time: 1.0
-iou_stride: 4
+iou_stride: 16
 log_every: 50

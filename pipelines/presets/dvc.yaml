@@ -20,6 +20,7 @@ stages:
         - src/smaga/synth
         - src/smaga/extract
         - src/smaga/scene
+        - src/smaga/render
         - src/smaga/body
         - src/smaga/io
         - data/raw
@@ -73,6 +74,7 @@ stages:
         - src/smaga/nerf4d/views.py
         - src/smaga/nerf4d/warp.py
         - src/smaga/scene
+        - src/smaga/render
         - src/smaga/body
         - src/smaga/io
         - ${paths.root}/data/prepared/${key}
@@ -215,6 +217,7 @@ stages:
         - src/smaga/runtime.py
         - src/smaga/evaluate
         - src/smaga/scene
+        - src/smaga/render
         - src/smaga/io
         - ${paths.root}/data/prepared/${key}
         - ${paths.root}/data/renders/${key}

@@ -23,21 +23,31 @@ def test_psnr_closed_form():
     assert psnr(half, gt, mask) == pytest.approx(20.0, abs=1e-6)
 
 
-def test_ssim_is_scikit_image_with_recorded_settings():
+SSIM_TOL = 1e-5  # float32 filters against skimage's float64 ones (the map differs by about 3e-6 at most)
+
+
+@pytest.mark.parametrize("size", [32, 64])
+def test_ssim_is_scikit_image_with_recorded_settings(size):
     rng = np.random.default_rng(1)
-    gt = rng.random((32, 32, 3))
+    gt = rng.random((size, size, 3))
+    gt[: size // 3] = 0.0  # a black band, as the renders' background: flat windows, C1 and C2 dominate
     pred = np.clip(gt + 0.1 * rng.normal(size=gt.shape), 0, 1)
     cfg = SSIMConfig()
     ref, full = structural_similarity(gt, pred, data_range=1.0, channel_axis=-1, win_size=11,
                                       gaussian_weights=True, sigma=1.5, use_sample_covariance=False, full=True)
-    assert ssim(pred, gt, cfg) == pytest.approx(ref, abs=1e-12)
-    mask = np.zeros((32, 32), bool)
+    assert ssim(pred, gt, cfg) == pytest.approx(ref, abs=SSIM_TOL)
+    mask = np.zeros((size, size), bool)
     mask[5:20, 8:30] = True
-    assert ssim(pred, gt, cfg, mask) == pytest.approx(full.mean(-1)[mask].mean(), abs=1e-12)
-    assert ssim(gt, gt, cfg) == pytest.approx(1.0)
+    mask[0, :] = True  # the border, where the filters reflect
+    assert ssim(pred, gt, cfg, mask) == pytest.approx(full.mean(-1)[mask].mean(), abs=SSIM_TOL)
+    assert ssim(gt, gt, cfg) == pytest.approx(1.0, abs=SSIM_TOL)
     uniform = SSIMConfig(win_size=7, gaussian_weights=False)
     ref7 = structural_similarity(gt, pred, data_range=1.0, channel_axis=-1, win_size=7, use_sample_covariance=False)
-    assert ssim(pred, gt, uniform) == pytest.approx(ref7, abs=1e-12)
+    assert ssim(pred, gt, uniform) == pytest.approx(ref7, abs=SSIM_TOL)
+    sample = SSIMConfig(use_sample_covariance=True)
+    ref_s = structural_similarity(gt, pred, data_range=1.0, channel_axis=-1, win_size=11, gaussian_weights=True,
+                                  sigma=1.5, use_sample_covariance=True)
+    assert ssim(pred, gt, sample) == pytest.approx(ref_s, abs=SSIM_TOL)
 
 
 def _scene(size: int = 48) -> np.ndarray:

@@ -8,13 +8,13 @@ from smaga.bench.cli import main
 
 
 def test_bench_json_tiny(cpp_ext, capsys):
-    main(["render", "--n", "300", "--sizes", "32", "--repeats", "2", "--torch-repeats", "1", "--threads", "1",
+    main(["render", "--n", "300", "--sizes", "32", "--repeats", "2", "--torch-repeats", "1", "--threads", "2",
           "--json"])  # fmt: skip
     cells = json.loads(capsys.readouterr().out)
     assert len(cells) == 1
     cell = cells[0]
     for key in ("backend", "median_ms", "ratio_cpp_over_torch", "max_abs_image_diff", "max_rel_grad_diff",
-                "pixel_gaussian_pairs_per_s", "peak_rss_mb"):  # fmt: skip
+                "pixel_gaussian_pairs_per_s", "peak_rss_mb", "one_thread_median_ms", "speedup_vs_one_thread"):  # fmt: skip
         assert key in cell, key
     assert cell["backend"] == "cpp" and cell["n"] == 300 and cell["size"] == 32
     assert cell["max_rel_grad_diff"] < 1e-5 and cell["max_abs_image_diff"] < 1e-5

@@ -81,3 +81,18 @@ def test_multi_camera_equals_single_cameras(cpp_ext):
     for i, vm in enumerate((viewmat, vm2)):
         one = render(*params, vm, K, size, size)
         assert torch.equal(both.image[i], one.image)
+
+
+def test_needles_match_oracle(cpp_ext):
+    """Thin, tilted Gaussians: each pair walks only its ellipse's box of the tile (csrc/common.h pair_span),
+    so a box drawn too tight drops pixels the oracle composites."""
+    # float64: the needles' scale gradients are ill-conditioned enough that float32 rounding alone reaches TOL,
+    # while a pixel the box drops moves a sum by a whole pair's share
+    params, viewmat, K, size = random_scene(600, 48, seed=7, dtype=torch.float64)
+    means, quats, scales, opac, colors = params
+    g = torch.Generator().manual_seed(8)
+    scales = scales * torch.tensor([6.0, 0.08, 0.08], dtype=scales.dtype)  # long on one axis, a pixel across
+    quats = torch.randn(quats.shape, generator=g, dtype=quats.dtype)  # at every angle to the tile grid
+    opac = torch.full_like(opac, 0.95)  # alpha reaches 1/255 far out along the needle
+    compare([means, quats, scales, opac, colors], viewmat, K, size, tile_size=16)
+

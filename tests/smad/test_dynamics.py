@@ -24,6 +24,20 @@ def test_untrained_core_outputs_zero():
     assert torch.equal(out, torch.zeros(6, 3)) and h.shape == (6, 8)
 
 
+@pytest.mark.parametrize("edge_in", [4, 0])
+def test_messages_equal_the_mlp_of_the_concatenated_edge_input(edge_in):
+    """`_message` applies the first layer to the nodes before the gather; the oracle is the message MLP run on
+    cat[h_i, h_j, e_ij] per edge, as written in the paper's and MeshGraphNets' equations."""
+    g = torch.Generator().manual_seed(0)
+    net = GraphNetwork(5, edge_in, 8, 2, 2, 3).double()
+    h = torch.randn(6, 8, generator=g, dtype=torch.float64)
+    e = torch.randn(9, 8, generator=g, dtype=torch.float64) if edge_in else None
+    senders, receivers = torch.randint(6, (9,), generator=g), torch.randint(6, (9,), generator=g)
+    for fn in net.message_fns:
+        expected = fn(torch.cat([h[receivers], h[senders]] + ([e] if e is not None else []), -1))
+        torch.testing.assert_close(net._message(fn, h, e, senders, receivers), expected, rtol=1e-12, atol=1e-12)
+
+
 def test_zero_initialised_deformer_reproduces_driving_motion():
     sim, drv = make_sim(), spin_driving(20)
     frames = rollout_sequence(sim, drv)

@@ -93,13 +93,46 @@ def test_batched_candidates_match_single_batch(monkeypatch):
     verts, faces = _random_scene(4, n=30)
     faces = np.concatenate([faces, faces])  # exact depth ties between batches: the lower id must still win
     cam = orbit_cameras(np.array([0.0, 0.0, 1.0]), 2.5, 1.6, [10.0], 50.0, 40)["cam00"]
-    whole = rasterize(verts, faces, cam, ssaa=2)
+    whole = rasterize(verts, faces, cam, ssaa=2, native=False)
     monkeypatch.setattr(raster, "_CHUNK", 97)  # forces many batches, and triangles larger than one batch
-    split = rasterize(verts, faces, cam, ssaa=2)
+    split = rasterize(verts, faces, cam, ssaa=2, native=False)
     np.testing.assert_array_equal(split.face_id, whole.face_id)
     np.testing.assert_array_equal(split.depth, whole.depth)
     np.testing.assert_array_equal(split.bary, whole.bary)
     assert split.face_id.max() < 30 and (split.face_id >= 0).sum() > 1000
+
+
+def _sphere(rings: int = 12, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
+    """A UV sphere of radius 0.4 at z = 1: many shared edges, so pixel centres fall on two triangles' edges."""
+    th, ph = np.meshgrid(np.linspace(0.05, np.pi - 0.05, rings), np.linspace(0, 2 * np.pi, segments, endpoint=False),
+                         indexing="ij")
+    v = 0.4 * np.stack([np.sin(th) * np.cos(ph), np.sin(th) * np.sin(ph), np.cos(th)], -1).reshape(-1, 3)
+    i = np.arange(rings - 1)[:, None] * segments + np.arange(segments)[None]
+    j = (i // segments) * segments + (i + 1) % segments
+    quads = np.stack([i, j, j + segments, i + segments], -1).reshape(-1, 4)
+    faces = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
+    return v + [0.0, 0.0, 1.0], faces
+
+
+@pytest.mark.parametrize("ssaa", [1, 2])
+def test_native_loop_equals_the_numpy_reference(monkeypatch, ssaa):
+    """The C++ candidate loop against the numpy one, bit for bit: overlapping soup, exact depth ties (duplicated
+    faces), a closed mesh with shared edges, and triangles crossing the image border."""
+    soup, soup_f = _random_scene(5, n=40)
+    ball, ball_f = _sphere()
+    verts = np.concatenate([soup, ball])
+    faces = np.concatenate([soup_f, soup_f[:10], ball_f + len(soup)])
+    for az in (0.0, 35.0):
+        cam = orbit_cameras(np.array([0.0, 0.0, 1.0]), 2.0, 1.2, [az], 45.0, 48)["cam00"]
+        native = rasterize(verts, faces, cam, ssaa=ssaa)
+        monkeypatch.setattr(raster, "_CHUNK", 4099)  # the reference in many batches
+        ref = rasterize(verts, faces, cam, ssaa=ssaa, native=False)
+        monkeypatch.undo()
+        np.testing.assert_array_equal(native.face_id, ref.face_id)
+        np.testing.assert_array_equal(native.depth, ref.depth)
+        np.testing.assert_array_equal(native.bary, ref.bary)
+        sphere_faces = np.unique(native.face_id[native.face_id >= len(soup_f) + 10])
+        assert len(np.unique(native.face_id)) > 40 and len(sphere_faces) > 20 and (native.face_id == -1).any()
 
 
 def _square(x0, x1, y0, y1, z):

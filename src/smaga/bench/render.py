@@ -82,6 +82,8 @@ def run_cell(n: int, size: int, threads: int, repeats: int, torch_repeats: int, 
 
     cpp = _in_child("cpp", n, size, threads, repeats, seed)
     ref = _in_child("torch", n, size, threads, torch_repeats, seed)
+    # the same step on one thread: how well the tiles spread over the threads (1.0 when threads is 1)
+    one = cpp if threads == 1 else _in_child("cpp", n, size, 1, repeats, seed)
     rel = {
         name: float(np.abs(a - b).max() / max(np.abs(b).max(), 1e-30))
         for name, a, b in zip(NAMES, cpp["grads"], ref["grads"])
@@ -97,6 +99,8 @@ def run_cell(n: int, size: int, threads: int, repeats: int, torch_repeats: int, 
         "torch_median_ms": round(ref["median_s"] * 1e3, 2),
         "ratio_cpp_over_torch": round(cpp["median_s"] / ref["median_s"], 4),
         "speedup_vs_torch": round(ref["median_s"] / cpp["median_s"], 2),
+        "one_thread_median_ms": round(one["median_s"] * 1e3, 2),
+        "speedup_vs_one_thread": round(one["median_s"] / cpp["median_s"], 2),
         "max_abs_image_diff": float(np.abs(cpp["image"] - ref["image"]).max()),
         "max_rel_grad_diff": max(rel.values()),
         "rel_grad_diff": rel,

@@ -56,18 +56,24 @@ def bone_distances(points: torch.Tensor, joints: torch.Tensor, parents: np.ndarr
     starts, ends, owner = bone_segments(joints, parents)
     owner = owner.to(points.device)
     starts, ends = starts.to(points), ends.to(points)
-    if points.ndim == 3:
-        assert points.shape[1] == J, f"points {tuple(points.shape)} != [N, {J}, 3]"
-        p = points[:, owner]  # [N, S, 3]: each segment sees the copy of its own bone
-    else:
-        p = points[:, None, :]
     seg = ends - starts  # [S, 3]
     length2 = (seg * seg).sum(-1).clamp_min(1e-12)
-    pa = p - starts  # [N, S, 3]
-    along = (pa * seg).sum(-1)  # [N, S]
+    if points.ndim == 3:
+        assert points.shape[1] == J, f"points {tuple(points.shape)} != [N, {J}, 3]"
+        pa = points[:, owner] - starts  # [N, S, 3]: each segment sees the copy of its own bone
+        along = (pa * seg).sum(-1)  # [N, S]
+        pa2 = (pa * pa).sum(-1)
+    else:
+        # one point against every segment: the dot products as matrix products, so no [N, S, 3] buffer is
+        # made (the 4D NeRF asks this of every ray sample). About the skeleton's centre, so |p|^2 - 2 p.a + |a|^2
+        # cancels on numbers of the body's size, not of its distance from the world origin.
+        centre = joints.to(points).mean(0)
+        p, a = points - centre, starts - centre
+        pdot = p @ torch.cat([a, seg]).T  # [N, 2S]: p.a, p.seg
+        along = pdot[:, len(seg):] - (a * seg).sum(-1)
+        pa2 = (p * p).sum(-1, keepdim=True) - 2 * pdot[:, : len(seg)] + (a * a).sum(-1)
     s = (along / length2).clamp(0.0, 1.0)  # closest point parameter on each segment
-    # |pa - s seg|^2 expanded, so only two passes touch the [N, S, 3] buffer
-    d2 = ((pa * pa).sum(-1) - 2 * s * along + s * s * length2).clamp_min(0.0)
+    d2 = (pa2 - 2 * s * along + s * s * length2).clamp_min(0.0)  # |pa - s seg|^2 expanded
     out = torch.full((d2.shape[0], J), float("inf"), dtype=d2.dtype, device=d2.device)
     return out.scatter_reduce(1, owner.expand_as(d2), d2, reduce="amin").sqrt()
 

@@ -69,7 +69,7 @@ class NeRF4DConfig:
     # evaluation and logging
     # every k-th training frame rendered for the silhouette IoU (a diagnostic: at 1 it took about 4 of the
     # stage's 8 minutes over the default subject's 809 training frames, docs/experiments/benchmark-capture.md)
-    iou_stride: int = 4
+    iou_stride: int = 16
     log_every: int = 50  # DVCLive step every k iterations
 
     def check(self) -> None:

@@ -22,9 +22,11 @@ from smaga.errors import SmagaError
 
 EXT_NAME = "smaga_render_cpu"
 CSRC = Path(__file__).resolve().parent / "csrc"
-SOURCES = ("ext.cpp", "binning.cpp", "forward.cpp", "backward.cpp")
+SOURCES = ("ext.cpp", "binning.cpp", "forward.cpp", "backward.cpp", "zbuffer.cpp")
 # -ffp-contract=off: no fused multiply-add, so every expression rounds exactly like the torch oracle's.
-CFLAGS = ("-O3", "-ffp-contract=off")
+# -fopenmp: at::parallel_for is inlined from ATen's headers, where torch's OpenMP backend is a `#pragma omp
+# parallel`; compiled without the flag the pragma is dropped and every tile runs on one thread.
+CFLAGS = ("-O3", "-ffp-contract=off", "-fopenmp")
 
 
 class BackendError(SmagaError):
@@ -68,6 +70,7 @@ def load_cpp() -> ModuleType:
                 name=EXT_NAME,
                 sources=[str(CSRC / s) for s in SOURCES],
                 extra_cflags=list(CFLAGS),
+                extra_ldflags=["-fopenmp"],
                 build_directory=str(folder),
                 verbose=False,
             )

@@ -104,23 +104,22 @@ def _check_scene(vertices: np.ndarray, faces: np.ndarray, camera: Camera, ssaa: 
         raise SmagaError(f"render_mesh: ssaa {ssaa} must be a positive integer")
 
 
-def _resolve(xy: np.ndarray, z: np.ndarray, faces: np.ndarray, width: int, height: int, near: float):
+def _resolve(xy: np.ndarray, z: np.ndarray, faces: np.ndarray, width: int, height: int, near: float,
+             native: bool = True):
     """Z-buffer visibility of projected triangles.
 
     Args:
         xy: [V, 2] pixel coordinates (pixel centres at +0.5); z: [V] camera depth; faces: [F, 3].
+        native: walk the candidates in the C++ extension (`smaga.render`'s, bit-identical to the numpy loop,
+            about ten times faster), or in numpy (the reference; also where the extension cannot be built).
 
     Returns:
         face_id [H*W] int64 (-1 background), depth [H*W] (inf background), bary [H*W, 3] perspective-correct.
     """
-    import torch
-
     n_pix = width * height
-    best_z = np.full(n_pix, np.inf)
-    best_f = np.full(n_pix, -1, np.int64)
-    best_b = np.zeros((n_pix, 3))
+    empty = np.full(n_pix, -1, np.int64), np.full(n_pix, np.inf), np.zeros((n_pix, 3))
     if len(faces) == 0:
-        return best_f, best_z, best_b
+        return empty
     tz = z[faces]  # [F, 3]
     valid = tz.min(1) >= near
     # Behind-the-camera vertices project to garbage (even inf); neutralise them before any integer maths.
@@ -138,7 +137,7 @@ def _resolve(xy: np.ndarray, z: np.ndarray, faces: np.ndarray, width: int, heigh
     count = np.where(valid & (bw > 0) & (bh > 0), bw * bh, 0)
     tris = np.nonzero(count)[0]
     if len(tris) == 0:
-        return best_f, best_z, best_b
+        return empty
     # Barycentric b_i = A_i x + B_i y + C_i (edge function of the opposite edge over the signed area),
     # evaluated at pixel centres relative to the bounding-box origin to keep the numbers small.
     safe = np.where(area2 == 0, 1.0, area2)
@@ -147,10 +146,30 @@ def _resolve(xy: np.ndarray, z: np.ndarray, faces: np.ndarray, width: int, heigh
     for (ax, ay), (bx, by) in (((x1, y1), (x2, y2)), ((x2, y2), (x0, y0))):
         A, B = -(by - ay) / safe, (bx - ax) / safe
         coef += [A, B, ((by - ay) * (ax - ox) - (bx - ax) * (ay - oy)) / safe]
-    coef = np.stack(coef, 1)[tris]  # [T, 6]
-    inv_z = (1.0 / np.where(valid[:, None], tz, 1.0))[tris]  # [T, 3]
-    box = np.stack([xmin, ymin, bw], 1)[tris]  # [T, 3]
-    count = count[tris]
+    coef = np.ascontiguousarray(np.stack(coef, 1)[tris])  # [T, 6]
+    inv_z = np.ascontiguousarray((1.0 / np.where(valid[:, None], tz, 1.0))[tris])  # [T, 3]
+    box = np.stack([xmin, ymin, bw, bh], 1)[tris]  # [T, 4]
+    if native:
+        from smaga.render import cpp_or_none
+
+        cpp = cpp_or_none()
+        if cpp is not None:
+            import torch
+
+            out = cpp.zbuffer(*(torch.from_numpy(a) for a in (coef, inv_z, np.ascontiguousarray(box), tris)),
+                              width, height)
+            return tuple(t.numpy() for t in out)
+    return _resolve_numpy(coef, inv_z, box, tris, count[tris], n_pix, width)
+
+
+def _resolve_numpy(coef: np.ndarray, inv_z: np.ndarray, box: np.ndarray, tris: np.ndarray, count: np.ndarray,
+                   n_pix: int, width: int):
+    """`_resolve`'s candidate loop, vectorised over (triangle, pixel-in-box) pairs in batches: the reference."""
+    import torch
+
+    best_z = np.full(n_pix, np.inf)
+    best_f = np.full(n_pix, -1, np.int64)
+    best_b = np.zeros((n_pix, 3))
     start = np.cumsum(count) - count
     # Cut the triangle list into batches of at most _CHUNK candidates (a huge triangle gets its own batch).
     cuts = np.searchsorted(np.cumsum(count), np.arange(_CHUNK, count.sum(), _CHUNK), side="left")
@@ -159,7 +178,7 @@ def _resolve(xy: np.ndarray, z: np.ndarray, faces: np.ndarray, width: int, heigh
         cnt = count[a:b]
         local = np.repeat(np.arange(b - a), cnt)  # batch-local triangle of each candidate
         k = np.arange(cnt.sum()) - np.repeat(start[a:b] - start[a], cnt)
-        bx_, by_, bw_ = box[a:b][local].T
+        bx_, by_, bw_ = box[a:b, :3][local].T
         ly = k // bw_
         lx = k - ly * bw_
         c = coef[a:b][local]  # [N, 6]
@@ -205,13 +224,14 @@ def _camera_space(vertices: np.ndarray, camera: Camera, ssaa: int) -> tuple[np.n
 
 
 def rasterize(vertices: np.ndarray, faces: np.ndarray, camera: Camera, *, ssaa: int = 1,
-              near: float = 0.01) -> Fragments:
+              near: float = 0.01, native: bool = True) -> Fragments:
     """Visible face, depth and perspective-correct barycentrics per (sub)pixel centre.
 
     Args:
         vertices: [V, 3] world positions. faces: [F, 3] vertex indices.
         camera: OpenCV camera; the output is (ssaa * height, ssaa * width).
         ssaa: supersampling factor. near: triangles with a vertex at camera depth < near are discarded.
+        native: the C++ candidate loop (False: the numpy reference it equals bit for bit).
 
     Returns:
         Fragments with [ssaa*H, ssaa*W] maps.
@@ -223,7 +243,7 @@ def rasterize(vertices: np.ndarray, faces: np.ndarray, camera: Camera, *, ssaa: 
     ssaa = int(ssaa)
     W, H = camera.width * ssaa, camera.height * ssaa
     xy, z = _camera_space(vertices, camera, ssaa)
-    f, d, b = _resolve(xy, z, faces, W, H, near)
+    f, d, b = _resolve(xy, z, faces, W, H, near, native)
     return Fragments(face_id=f.reshape(H, W), depth=d.reshape(H, W), bary=b.reshape(H, W, 3))
 
 

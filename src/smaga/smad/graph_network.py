@@ -83,13 +83,25 @@ class GraphNetwork(nn.Module):
             if not self.message_passing:
                 h = h + update(h)
                 continue
-            parts = [h[receivers], h[senders]] + ([e] if e is not None else [])
-            m = self.message_fns[step](torch.cat(parts, -1))  # [E, latent] m_{j->i}
+            m = self._message(self.message_fns[step], h, e, senders, receivers)  # [E, latent] m_{j->i}
             agg = torch.zeros_like(h).index_add_(0, receivers, weights[:, None] * m)
             h = h + update(torch.cat([h, agg], -1))
             if e is not None:
                 e = e + m
         return h
+
+    @staticmethod
+    def _message(fn: nn.Sequential, h: Tensor, e: Tensor | None, senders: Tensor, receivers: Tensor) -> Tensor:
+        """fn(cat[h_i, h_j, e_ij]) per edge, with fn's first layer applied to the nodes before the gather:
+        W [h_i, h_j, e] = (W_r h)_i + (W_s h)_j + W_e e, so no [E, 3 latent] input is built and the widest
+        product runs over the M nodes, not the E edges (about 7 edges a node)."""
+        first, d = fn[0], h.shape[1]
+        w_nodes = torch.cat([first.weight[:, :d], first.weight[:, d : 2 * d]])  # [2 out, d]: W_r over W_s
+        hr, hs = (h @ w_nodes.T).split(first.out_features, -1)
+        x = hr[receivers] + hs[senders] + first.bias
+        if e is not None:
+            x = x + e @ first.weight[:, 2 * d :].T
+        return fn[1:](x)
 
     def _decode(self, h: Tensor) -> Tensor:
         return self.decoder(h)

@@ -56,7 +56,9 @@ void backward_tiles(const TileGrid& g, int64_t D, const scalar_t* means2d, const
           const scalar_t* conic = conics + 3 * gid;
           const scalar_t cut = sigma_cut(o);
           const scalar_t* col = colors + D * gid;
-          for (int64_t p = 0; p < P; ++p) {
+          const Span sp = pair_span(mx, my, conic, cut, x0, y0, ts, pix_off);
+          for (int64_t ly = sp.ly0; ly <= sp.ly1; ++ly)
+          for (int64_t p = ly * ts + sp.lx0; p <= ly * ts + sp.lx1; ++p) {  // in the order of the full walk
             if (k - begin >= last[p]) continue;  // after this pixel's last composited Gaussian
             const scalar_t dx = mx - px[p], dy = my - py[p];
             scalar_t sigma, vis, alpha;

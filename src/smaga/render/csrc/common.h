@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace smaga {
@@ -37,6 +38,29 @@ inline bool pair_alpha(scalar_t dx, scalar_t dy, const scalar_t* conic, scalar_t
   vis = static_cast<scalar_t>(std::exp(-static_cast<double>(sigma)));
   alpha = std::min(alpha_max, opacity * vis);
   return !(alpha < alpha_min<scalar_t>());
+}
+
+// The pixels of one tile a (tile, Gaussian) pair can reach: the bounding box of the ellipse sigma <= cut,
+// as inclusive local ranges [lx0, lx1] x [ly0, ly1] of the tile (empty when lx0 > lx1). Every pixel outside it
+// has sigma > cut, which pair_alpha skips, so walking the box alone changes no decision and no sum; the box is
+// widened by one pixel so that the rounding of sigma near the boundary cannot hide a pixel pair_alpha keeps.
+// On skirt_long's cropped frames about one pixel in six of a tile lies in its pair's ellipse.
+struct Span {
+  int64_t lx0, lx1, ly0, ly1;
+};
+
+template <typename scalar_t>
+inline Span pair_span(scalar_t mx, scalar_t my, const scalar_t* conic, scalar_t cut, int64_t x0, int64_t y0,
+                      int64_t ts, scalar_t pix_off) {
+  const double a = conic[0], b = conic[1], c = conic[2], det = a * c - b * b, two_cut = 2.0 * static_cast<double>(cut);
+  if (!(det > 0.0) || !(two_cut > 0.0) || !std::isfinite(det)) return {0, ts - 1, 0, ts - 1};
+  const double ex = std::sqrt(two_cut * c / det) + 1.0, ey = std::sqrt(two_cut * a / det) + 1.0;
+  // pixel x has its centre at x + pix_off, and reaches the Gaussian when |mx - x - pix_off| <= ex
+  const double cx = static_cast<double>(mx) - static_cast<double>(pix_off) - static_cast<double>(x0);
+  const double cy = static_cast<double>(my) - static_cast<double>(pix_off) - static_cast<double>(y0);
+  auto lo = [ts](double v) { return static_cast<int64_t>(std::max(0.0, std::min(static_cast<double>(ts), std::ceil(v)))); };
+  auto hi = [ts](double v) { return static_cast<int64_t>(std::max(-1.0, std::min(static_cast<double>(ts - 1), std::floor(v)))); };
+  return {lo(cx - ex), hi(cx + ex), lo(cy - ey), hi(cy + ey)};
 }
 
 // Image and tile layout shared by binning, forward and backward.
@@ -74,5 +98,8 @@ std::vector<at::Tensor> rasterize_backward(const at::Tensor& means2d, const at::
                                            const at::Tensor& n_contrib, const at::Tensor& v_image,
                                            const at::Tensor& v_alpha, int64_t height, int64_t width,
                                            int64_t tile, double alpha_max, double pixel_offset);
+
+std::vector<at::Tensor> zbuffer(const at::Tensor& coef, const at::Tensor& inv_z, const at::Tensor& box,
+                                const at::Tensor& face, int64_t width, int64_t height);
 
 }  // namespace smaga

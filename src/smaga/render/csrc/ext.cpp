@@ -2,8 +2,9 @@
 #include "common.h"
 
 PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {
-  m.doc() = "smaga CPU Gaussian rasterizer: tile binning, forward, hand-written backward";
+  m.doc() = "smaga CPU rasterizers: Gaussians (tile binning, forward, hand-written backward), the mesh z-buffer";
   m.def("bin_tiles", &smaga::bin_tiles, "tile binning (front to back)");
   m.def("rasterize_forward", &smaga::rasterize_forward, "alpha compositing, forward");
   m.def("rasterize_backward", &smaga::rasterize_backward, "alpha compositing, backward");
+  m.def("zbuffer", &smaga::zbuffer, "mesh z-buffer candidate loop (smaga.scene.raster)");
 }
