@@ -3,7 +3,10 @@
 // smaga/render/_torch_impl.py and must evaluate every expression below in the same order.
 #pragma once
 
-#include <torch/extension.h>
+// ATen alone, not torch/extension.h: the kernels need no pybind11 or C++ frontend, and each file compiles in a
+// fraction of the time (ext.cpp, the bindings, includes the rest)
+#include <ATen/ATen.h>
+#include <ATen/Parallel.h>
 
 #include <algorithm>
 #include <cmath>

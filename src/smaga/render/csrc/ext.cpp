@@ -1,4 +1,6 @@
 // Python bindings of the CPU rasterizer (loaded lazily by smaga.render._backend).
+#include <torch/extension.h>
+
 #include "common.h"
 
 PYBIND11_MODULE(TORCH_EXTENSION_NAME, m) {
