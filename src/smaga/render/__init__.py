@@ -5,7 +5,8 @@
     out.image, out.alpha, out.depth
 
 Backends: a C++ CPU rasterizer (JIT-built on first use, never at import), a pure-torch oracle, and
-gsplat on CUDA. The same extension holds the candidate loop of `smaga.scene`'s mesh z-buffer. Modules with a leading underscore are internal. `render` and `RenderOutput` are imported
+gsplat on CUDA; the same extension holds the candidate loop of `smaga.scene`'s mesh z-buffer. Modules with
+a leading underscore are internal. `render` and `RenderOutput` are imported
 on first access, so `smaga.config` can read `RenderConfig` without importing torch.
 """
 

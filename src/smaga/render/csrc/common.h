@@ -47,7 +47,7 @@ inline bool pair_alpha(scalar_t dx, scalar_t dy, const scalar_t* conic, scalar_t
 // as inclusive local ranges [lx0, lx1] x [ly0, ly1] of the tile (empty when lx0 > lx1). Every pixel outside it
 // has sigma > cut, which pair_alpha skips, so walking the box alone changes no decision and no sum; the box is
 // widened by one pixel so that the rounding of sigma near the boundary cannot hide a pixel pair_alpha keeps.
-// On skirt_long's cropped frames about one pixel in six of a tile lies in its pair's ellipse.
+// On a skirt_long frame at SMAD's initial opacity about one pixel in six of a tile lies in its pair's ellipse.
 struct Span {
   int64_t lx0, lx1, ly0, ly1;
 };
