@@ -8,9 +8,8 @@ import numpy as np
 import torch
 
 from smaga.io.subject import Poses
-from smaga.lbs.skinning import blend, bone_transforms, covariance_to_quat_scale, pose_gaussians
+from smaga.lbs.skinning import blend, bone_transforms, pose_gaussians
 from smaga.lbs.template import Template, sample_surface
-from smaga.body.rotations import matrix_to_quat, quat_to_matrix
 
 
 def _rot_z90() -> torch.Tensor:
@@ -39,44 +38,6 @@ def test_pose_gaussians_matches_hand_computation():
     ])  # fmt: skip
     torch.testing.assert_close(posed, expected_means)
     torch.testing.assert_close(cov, expected_cov)
-
-
-def test_covariance_factorisation_is_exact_and_has_finite_gradients():
-    gen = torch.Generator().manual_seed(0)
-    M = torch.randn(64, 3, 3, generator=gen, dtype=torch.float64)
-    cov = M @ M.transpose(1, 2) + 0.1 * torch.eye(3, dtype=torch.float64)
-    cov = torch.cat([cov, 0.04 * torch.eye(3, dtype=torch.float64)[None].repeat(4, 1, 1)])  # isotropic ones
-    cov.requires_grad_(True)
-    quats, scales = covariance_to_quat_scale(cov)
-    R = quat_to_matrix(quats)
-    rebuilt = R @ torch.diag_embed(scales**2) @ R.transpose(1, 2)
-    torch.testing.assert_close(rebuilt, cov.detach(), atol=1e-10, rtol=1e-8)
-    (rebuilt * torch.randn(rebuilt.shape, generator=gen, dtype=torch.float64)).sum().backward()
-    assert torch.isfinite(cov.grad).all()
-
-
-def test_covariance_factorisation_gradient_matches_exact_eigh_when_eigenvalues_differ():
-    gen = torch.Generator().manual_seed(1)
-    evals = torch.tensor([[0.5, 1.0, 2.0]], dtype=torch.float64).repeat(8, 1)
-    Q, _ = torch.linalg.qr(torch.randn(8, 3, 3, generator=gen, dtype=torch.float64))
-    weights = torch.randn(8, 3, 3, generator=gen, dtype=torch.float64)
-
-    def loss_of(cov, fn):
-        quats, scales = fn(cov)
-        R = quat_to_matrix(quats)
-        return ((R @ torch.diag_embed(scales**3) @ R.transpose(1, 2)) * weights).sum()  # not just cov itself
-
-    def exact(cov):
-        lam, V = torch.linalg.eigh(cov)
-        V = V * torch.sign(torch.linalg.det(V))[:, None, None]
-        return matrix_to_quat(V), lam.sqrt()
-
-    grads = []
-    for fn in (covariance_to_quat_scale, exact):
-        cov = (Q @ torch.diag_embed(evals) @ Q.transpose(1, 2)).requires_grad_(True)
-        loss_of(cov, fn).backward()
-        grads.append(cov.grad)
-    torch.testing.assert_close(grads[0], grads[1], atol=1e-5, rtol=1e-4)
 
 
 def test_bone_transforms_are_identity_at_the_canonical_frame_and_relative_elsewhere():

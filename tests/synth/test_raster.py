@@ -301,3 +301,12 @@ def test_contact_sheet(tmp_path):
     with pytest.raises(SmagaError):
         write_contact_sheet(tmp_path / "bad.png", [], columns=1)
     assert not (tmp_path / "bad.png").exists()
+
+
+def test_box_mean_is_the_mean_over_the_supersamples():
+    from smaga.scene.raster import _box_mean
+
+    rng = np.random.default_rng(0)
+    for s, tail in ((1, (3,)), (2, (3,)), (3, ())):
+        blocks = rng.random((5, s, 7, s, *tail))
+        np.testing.assert_allclose(_box_mean(blocks), blocks.mean(axis=(1, 3)), rtol=1e-14, atol=0)

@@ -11,7 +11,7 @@ from torch import nn
 from smaga.body.rotations import axis_angle_to_matrix, quat_to_matrix
 from smaga.lbs.config import LbsConfig
 from smaga.lbs.field import NonRigidOffsets, SkinningField
-from smaga.lbs.skinning import blend, covariance_to_quat_scale, pose_gaussians
+from smaga.lbs.skinning import blend, pose_gaussians
 from smaga.lbs.template import Template, mean_spacing, sample_surface
 
 # the per-Gaussian parameters; densification edits exactly these, in this order
@@ -22,11 +22,9 @@ class Posed(NamedTuple):
     """The avatar at one frame, ready for `smaga.render.render`."""
 
     means: torch.Tensor  # [N, 3] posed centres (world)
-    quats: torch.Tensor  # [N, 4] w x y z, from the posed covariance
-    scales: torch.Tensor  # [N, 3] standard deviations, from the posed covariance
     opacities: torch.Tensor  # [N] in (0, 1)
     colors: torch.Tensor  # [N, 3] sRGB in (0, 1)
-    covariances: torch.Tensor  # [N, 3, 3] A3 R S S^T R^T A3^T
+    covariances: torch.Tensor  # [N, 3, 3] A3 R S S^T R^T A3^T, rendered as it is (render's covars)
     weights: torch.Tensor  # [N, J] skinning weights used
     offsets: torch.Tensor  # [N, 3] non-rigid canonical offsets (zeros when disabled)
     reg_skinning: torch.Tensor  # [] mean ||w_field - w_template||^2 (0 unless the field is learned)
@@ -116,6 +114,5 @@ class LbsAvatar(nn.Module):
             reg_off = (dx**2).sum(-1).mean() / self.spacing**2
         weights, reg_skin = self.skinning_weights(means, step)
         posed, cov = pose_gaussians(means, rotmats, log_scales.exp(), blend(weights, bones))
-        quats, scales = covariance_to_quat_scale(cov)
-        return Posed(posed, quats, scales, torch.sigmoid(self.opacity_logits), torch.sigmoid(self.color_logits),
+        return Posed(posed, torch.sigmoid(self.opacity_logits), torch.sigmoid(self.color_logits),
                      cov, weights, dx, reg_skin, reg_off)  # fmt: skip

@@ -44,8 +44,8 @@ def render_split(model: LbsAvatar, subject: PreparedSubject, split_name: str, ca
         posed = model(drive.bones[k].to(device), drive.local_rot[k].to(device))
         centres[k] = posed.means.cpu().numpy()
         for cam_id, cam in cams.items():
-            out = render(posed.means, posed.quats, posed.scales, posed.opacities, posed.colors,
-                         cam.viewmat.to(device), cam.K[k].to(device), cam.width, cam.height, config=rcfg)  # fmt: skip
+            out = render(posed.means, None, None, posed.opacities, posed.colors, cam.viewmat.to(device),
+                         cam.K[k].to(device), cam.width, cam.height, config=rcfg, covars=posed.covariances)  # fmt: skip
             img = out.image.clamp(0, 1).cpu().numpy()
             folder = dest / cam_id
             folder.mkdir(parents=True, exist_ok=True)

@@ -67,8 +67,8 @@ def render_posed(model: LbsAvatar, data: TrainViews, view: int, step: int, rcfg:
     cam = data.cameras[cam_id]
     posed = model(data.driving.bones[k], data.driving.local_rot[k], step)
     # a batch of one camera: the single-camera form returns views of the outputs, whose .grad stays None
-    out = render(posed.means, posed.quats, posed.scales, posed.opacities, posed.colors, cam.viewmat[None],
-                 cam.K[k][None], cam.width, cam.height, config=rcfg)  # fmt: skip
+    out = render(posed.means, None, None, posed.opacities, posed.colors, cam.viewmat[None], cam.K[k][None],
+                 cam.width, cam.height, config=rcfg, covars=posed.covariances)  # fmt: skip
     return out, posed
 
 

@@ -34,10 +34,24 @@ def quat_to_rotmat(quats: Tensor) -> Tensor:
     return torch.stack(rows, dim=-1).reshape(-1, 3, 3)
 
 
+def _world_covariance(quats: Tensor | None, scales: Tensor | None, covars: Tensor | None,
+                      N: int) -> dict[tuple[int, int], Tensor]:  # fmt: skip
+    """The 6 unique entries (i <= j) of each world covariance, [N] each: given, or (R S)(R S)^T."""
+    if covars is not None:
+        assert quats is None and scales is None, "covars replaces quats and scales: pass None for both"
+        assert covars.shape == (N, 3, 3), covars.shape
+        return {(i, j): covars[:, i, j] for i in range(3) for j in range(i, 3)}
+    assert quats is not None and quats.shape == (N, 4), None if quats is None else quats.shape
+    assert scales is not None and scales.shape == (N, 3), None if scales is None else scales.shape
+    M = quat_to_rotmat(quats) * scales[:, None, :]  # [N, 3, 3]
+    m = [[M[:, i, k] for k in range(3)] for i in range(3)]
+    return {(i, j): m[i][0] * m[j][0] + m[i][1] * m[j][1] + m[i][2] * m[j][2] for i in range(3) for j in range(i, 3)}
+
+
 def project(
     means: Tensor,  # [N, 3]
-    quats: Tensor,  # [N, 4]
-    scales: Tensor,  # [N, 3]
+    quats: Tensor | None,  # [N, 4], None when covars is given
+    scales: Tensor | None,  # [N, 3], None when covars is given
     viewmats: Tensor,  # [C, 4, 4]
     Ks: Tensor,  # [C, 3, 3]
     width: int,
@@ -46,11 +60,13 @@ def project(
     near_plane: float = 0.01,
     far_plane: float = 1e10,
     mode: str = "classic",
+    covars: Tensor | None = None,  # [N, 3, 3]
 ) -> Projected:
     """Project world-space Gaussians into C pinhole cameras (EWA splatting).
 
     Args:
         means: centres `[N, 3]`; quats: rotations `[N, 4]` w x y z; scales: standard deviations `[N, 3]`.
+        covars: world covariances `[N, 3, 3]` in place of quats and scales (gsplat's `covars`).
         viewmats: world-to-camera `[C, 4, 4]` (OpenCV axes); Ks: intrinsics `[C, 3, 3]` in pixels.
         eps2d: added to the 2D covariance diagonal; near_plane / far_plane: depth culling.
         mode: "classic" (gsplat) or "inria" (original 3DGS radius and Jacobian clamp).
@@ -59,16 +75,10 @@ def project(
     """
     N, C = means.shape[0], viewmats.shape[0]
     assert means.shape == (N, 3), means.shape
-    assert quats.shape == (N, 4), quats.shape
-    assert scales.shape == (N, 3), scales.shape
     assert viewmats.shape == (C, 4, 4), viewmats.shape
     assert Ks.shape == (C, 3, 3), Ks.shape
     assert mode in ("classic", "inria"), mode
-
-    # world covariance Sigma = (R S)(R S)^T, kept as its 6 unique entries of shape [N]
-    M = quat_to_rotmat(quats) * scales[:, None, :]  # [N, 3, 3]
-    m = [[M[:, i, k] for k in range(3)] for i in range(3)]
-    cov = {(i, j): m[i][0] * m[j][0] + m[i][1] * m[j][1] + m[i][2] * m[j][2] for i in range(3) for j in range(i, 3)}
+    cov = _world_covariance(quats, scales, covars, N)
     W = [[viewmats[:, i, k, None] for k in range(3)] for i in range(3)]  # [C, 1] each
     x, y, z = means[None, :, 0], means[None, :, 1], means[None, :, 2]  # [1, N]
     tx, ty, tz = (W[i][0] * x + W[i][1] * y + W[i][2] * z + viewmats[:, i, 3, None] for i in range(3))  # [C, N]

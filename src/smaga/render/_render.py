@@ -44,8 +44,8 @@ def _choose_backend(cfg: RenderConfig, device: torch.device) -> str:
 
 def render(
     means: Tensor,  # [N, 3]
-    quats: Tensor,  # [N, 4]
-    scales: Tensor,  # [N, 3]
+    quats: Tensor | None,  # [N, 4]; None with covars
+    scales: Tensor | None,  # [N, 3]; None with covars
     opacities: Tensor,  # [N]
     colors: Tensor,  # [N, D] or SH [N, K, 3]
     viewmats: Tensor,  # [C, 4, 4] or [4, 4]
@@ -56,6 +56,7 @@ def render(
     *,
     sh_degree: int | None = None,
     config: RenderConfig | None = None,
+    covars: Tensor | None = None,  # [N, 3, 3]
 ) -> RenderOutput:
     """Splat N 3D Gaussians into C pinhole cameras; differentiable in every Gaussian input.
 
@@ -72,6 +73,8 @@ def render(
         background: colour behind the Gaussians `[D]` or `[C, D]`; black when None.
         sh_degree: SH degree 0..3 when `colors` holds SH coefficients.
         config: RenderConfig (backend, tile size, mode, eps2d, near/far); defaults when None.
+        covars: world covariances `[N, 3, 3]` in place of quats and scales, which are then None (gsplat's
+            `covars`): a skinned Gaussian's A R S S^T R^T A^T needs no factoring back into a rotation.
 
     Returns:
         RenderOutput(image `[C, H, W, D]`, alpha `[C, H, W, 1]`, depth `[C, H, W, 1]`, radii `[C, N, 2]`,
@@ -83,8 +86,12 @@ def render(
     viewmats, Ks = (viewmats[None], Ks[None]) if single else (viewmats, Ks)
     N, C = means.shape[0], viewmats.shape[0]
     assert means.shape == (N, 3), means.shape
-    assert quats.shape == (N, 4), quats.shape
-    assert scales.shape == (N, 3), scales.shape
+    if covars is None:
+        assert quats is not None and quats.shape == (N, 4), None if quats is None else quats.shape
+        assert scales is not None and scales.shape == (N, 3), None if scales is None else scales.shape
+    else:
+        assert quats is None and scales is None, "covars replaces quats and scales: pass None for both"
+        assert covars.shape == (N, 3, 3), covars.shape
     assert opacities.shape == (N,), opacities.shape
     assert viewmats.shape == (C, 4, 4), viewmats.shape
     assert Ks.shape == (C, 3, 3), Ks.shape
@@ -102,22 +109,23 @@ def render(
 
     backend = _choose_backend(cfg, means.device)
     if backend == "gsplat":
-        out = _render_gsplat(means, quats, scales, opacities, colors, viewmats, Ks, width, height, bg,
+        out = _render_gsplat(means, quats, scales, covars, opacities, colors, viewmats, Ks, width, height, bg,
                              sh_degree, cfg)  # fmt: skip
     else:
-        out = _render_cpu(means, quats, scales, opacities, colors, viewmats, Ks, width, height, bg,
+        out = _render_cpu(means, quats, scales, covars, opacities, colors, viewmats, Ks, width, height, bg,
                           sh_degree, cfg, backend)  # fmt: skip
     if single:
         out = RenderOutput(*(t[0] for t in out[:5]), backend)
     return out
 
 
-def _render_cpu(means, quats, scales, opacities, colors, viewmats, Ks, width, height, bg, sh_degree, cfg,
+def _render_cpu(means, quats, scales, covars, opacities, colors, viewmats, Ks, width, height, bg, sh_degree, cfg,
                 backend) -> RenderOutput:  # fmt: skip
     """Projection in torch ops, then binning + compositing in C++ (`cpp`) or in torch (`torch`)."""
     C, N = viewmats.shape[0], means.shape[0]
     proj = _projection.project(means, quats, scales, viewmats, Ks, width, height, eps2d=cfg.eps2d,
-                               near_plane=cfg.near_plane, far_plane=cfg.far_plane, mode=cfg.mode)  # fmt: skip
+                               near_plane=cfg.near_plane, far_plane=cfg.far_plane, mode=cfg.mode,
+                               covars=covars)  # fmt: skip
     if sh_degree is None:
         rgb = colors[None].expand(C, N, colors.shape[1])
     else:
@@ -140,7 +148,7 @@ def _render_cpu(means, quats, scales, opacities, colors, viewmats, Ks, width, he
     return RenderOutput(img[..., :-1], alpha[..., None], img[..., -1:], proj.radii, proj.means2d, backend)
 
 
-def _render_gsplat(means, quats, scales, opacities, colors, viewmats, Ks, width, height, bg, sh_degree,
+def _render_gsplat(means, quats, scales, covars, opacities, colors, viewmats, Ks, width, height, bg, sh_degree,
                    cfg) -> RenderOutput:  # fmt: skip
     """CUDA: gsplat.rasterization in classic mode, packed=False (untested here: no GPU on the dev machine)."""
     from gsplat import rasterization
@@ -149,5 +157,6 @@ def _render_gsplat(means, quats, scales, opacities, colors, viewmats, Ks, width,
         means, quats, scales, opacities, colors, viewmats, Ks, width, height,
         near_plane=cfg.near_plane, far_plane=cfg.far_plane, eps2d=cfg.eps2d, sh_degree=sh_degree,
         packed=False, tile_size=cfg.tile_size, backgrounds=bg, render_mode="RGB+D", rasterize_mode="classic",
+        covars=covars,
     )  # fmt: skip
     return RenderOutput(renders[..., :-1], alphas, renders[..., -1:], meta["radii"], meta["means2d"], "gsplat")

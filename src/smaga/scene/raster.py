@@ -104,6 +104,24 @@ def _check_scene(vertices: np.ndarray, faces: np.ndarray, camera: Camera, ssaa: 
         raise SmagaError(f"render_mesh: ssaa {ssaa} must be a positive integer")
 
 
+def _corner_min(a: np.ndarray) -> np.ndarray:
+    """a[:, 0..2] elementwise minimum: a triangle's three corners (a reduction over a length-3 axis is
+    several times slower in numpy than two elementwise passes)."""
+    return np.minimum(np.minimum(a[:, 0], a[:, 1]), a[:, 2])
+
+
+def _box_mean(blocks: np.ndarray) -> np.ndarray:
+    """Mean over axes 1 and 3 of [H, s, W, s, ...]: the s x s supersamples of each pixel, summed as strided
+    slices (numpy's mean over two non-adjacent axes is about five times slower)."""
+    s = blocks.shape[1]
+    acc = blocks[:, 0, :, 0].copy()
+    for i in range(s):
+        for j in range(s):
+            if i or j:
+                acc += blocks[:, i, :, j]
+    return acc / (s * s)
+
+
 def _resolve(xy: np.ndarray, z: np.ndarray, faces: np.ndarray, width: int, height: int, near: float,
              native: bool = True):
     """Z-buffer visibility of projected triangles.
@@ -121,13 +139,13 @@ def _resolve(xy: np.ndarray, z: np.ndarray, faces: np.ndarray, width: int, heigh
     if len(faces) == 0:
         return empty
     tz = z[faces]  # [F, 3]
-    valid = tz.min(1) >= near
+    valid = _corner_min(tz) >= near
     # Behind-the-camera vertices project to garbage (even inf); neutralise them before any integer maths.
     txy = np.where(valid[:, None, None], xy[faces], 0.0)  # [F, 3, 2]
     x0, y0, x1, y1, x2, y2 = (txy[:, i, j] for i in range(3) for j in range(2))
     area2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
     valid &= np.abs(area2) > 1e-12
-    lo, hi = txy.min(1), txy.max(1)  # [F, 2]
+    lo, hi = _corner_min(txy), np.maximum(np.maximum(txy[:, 0], txy[:, 1]), txy[:, 2])  # [F, 2]
     # Pixel i has its centre at i + 0.5: the covered centres of [lo, hi] are ceil(lo - .5) .. floor(hi - .5).
     xmin = np.clip(np.ceil(lo[:, 0] - 0.5), 0, width).astype(np.int64)
     xmax = np.clip(np.floor(hi[:, 0] - 0.5), -1, width - 1).astype(np.int64)
@@ -346,8 +364,8 @@ def render_mesh(
         radiance[hit] = albedo * shade[:, None]
     s = int(ssaa)
     H, W = Hs // s, Ws // s
-    rgb = radiance.reshape(H, s, W, s, 3).mean(axis=(1, 3))  # box filter in linear light: correct blending
-    mask = (face_id >= 0).reshape(H, s, W, s).mean(axis=(1, 3))
+    rgb = _box_mean(radiance.reshape(H, s, W, s, 3))  # box filter in linear light: correct blending
+    mask = _box_mean((face_id >= 0).reshape(H, s, W, s).astype(np.float64))
     return linear_to_srgb(rgb).astype(np.float32), mask.astype(np.float32)
 
 
