@@ -123,10 +123,10 @@ def test_flags_parse_into_the_config_and_bad_ones_fail_before_any_work():
 
 
 def test_the_registry_lists_every_experiment_and_rejects_an_unknown_one(capsys):
-    assert set(EXPERIMENTS) == {"pgi", "warp", "distill", "headroom"}
+    assert set(EXPERIMENTS) == {"pgi", "warp", "distill", "headroom", "dynamics"}
     experiment_main([])
     out = capsys.readouterr().out
     assert all(f"  {name}" in out for name in EXPERIMENTS)
     assert "a trained SMAD model's nodes moved by the ground-truth motion" in out  # headroom's docstring
-    with pytest.raises(SmagaError, match="unknown experiment 'nope'; known: pgi, warp, distill, headroom"):
+    with pytest.raises(SmagaError, match="unknown experiment 'nope'; known: pgi, warp, distill, headroom, dynamics"):
         experiment_main(["nope"])

@@ -21,6 +21,7 @@ EXPERIMENTS: dict[str, str] = {
     "warp": "smaga.experiments.warp:main",
     "distill": "smaga.experiments.frontier:main",
     "headroom": "smaga.experiments.headroom:main",
+    "dynamics": "smaga.experiments.dynamics:main",
 }
 
 
