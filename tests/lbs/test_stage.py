@@ -102,3 +102,19 @@ def test_a_finished_checkpoint_is_not_resumed_on_changed_frames(trained: Path, t
     frame.write_bytes(next(p for p in frame.parent.iterdir() if p != frame).read_bytes())  # other pixels
     run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
     assert not json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())["resumed_from_checkpoint"]
+
+
+def test_a_crafted_checkpoint_stops_train_lbs_without_running_its_code(trained: Path, tmp_path: Path):
+    from tests.helpers.crafted import crafted_file_runs_code, write_crafted_checkpoint
+
+    assert crafted_file_runs_code(tmp_path)
+    root = tmp_path / "ws"
+    shutil.copytree(trained, root, symlinks=True)
+    model_dir = root / "models" / "lbs" / "ball"
+    summary = (model_dir / "summary.json").read_bytes()
+    marker = tmp_path / "ran.marker"
+    write_crafted_checkpoint(model_dir / "checkpoint.pt", marker)
+    with pytest.raises(SmagaError, match=r"checkpoint\.pt: unreadable checkpoint \(UnpicklingError") as err:
+        run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
+    assert "\n" not in str(err.value) and not marker.exists()
+    assert (model_dir / "summary.json").read_bytes() == summary

@@ -11,6 +11,7 @@ import torch
 
 from smaga.stages import run_stage
 from smaga.config import compose
+from smaga.errors import SmagaError
 from smaga.graph.build import build_graph
 from smaga.graph.io import graph_path, save_graph
 from smaga.io.subject import PreparedSubject
@@ -188,3 +189,14 @@ def test_the_resume_key_follows_the_frames_and_the_graph(ball_root):
     assert changed != key
     graph.write_bytes(graph.read_bytes() + b"\0")
     assert fingerprint(cfg, [graph, subject_root]) not in (key, changed)
+
+
+def test_a_crafted_checkpoint_stops_the_stage_without_running_its_code(ball_root, tmp_path):
+    from tests.helpers.crafted import crafted_file_runs_code, write_crafted_checkpoint
+
+    assert crafted_file_runs_code(tmp_path)
+    path, marker = ball_root / "t.pt", tmp_path / "ran.marker"
+    write_crafted_checkpoint(path, marker)
+    with pytest.raises(SmagaError, match=r"t\.pt: unreadable checkpoint \(UnpicklingError") as err:
+        _trainer(_cfg(ball_root)).try_resume(path)
+    assert "\n" not in str(err.value) and not marker.exists()

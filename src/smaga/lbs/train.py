@@ -150,10 +150,12 @@ def save_checkpoint(path: Path, model: LbsAvatar, opt: torch.optim.Adam, state: 
 
 def load_checkpoint(path: Path, model: LbsAvatar, cfg: LbsConfig, fingerprint: str) -> tuple[TrainState, torch.optim.Adam]:
     """Restore model, optimiser and state; SmagaError when the file is unreadable or from another config."""
-    try:
-        doc = torch.load(path, map_location=model.means.device, weights_only=False)
-    except Exception as err:  # noqa: BLE001 - torch raises many types for a corrupt file
-        raise SmagaError(f"{path}: unreadable checkpoint ({type(err).__name__}: {err})") from None
+    try:  # weights_only: a crafted checkpoint cannot run code on resume
+        doc = torch.load(path, map_location=model.means.device, weights_only=True)
+    except Exception as err:  # noqa: BLE001 - torch raises many types for a corrupt or unsafe file
+        first = (str(err).strip().splitlines() or [""])[0]
+        raise SmagaError(f"{path}: unreadable checkpoint ({type(err).__name__}: {first}); delete it to train from "
+                         "scratch") from None
     if doc.get("fingerprint") != fingerprint:
         raise FingerprintMismatch(f"{path}: checkpoint from another config, seed or subject")
     sd = doc["model"]

@@ -194,11 +194,18 @@ class Trainer:
             torch.save(self.state_dict(), f)
 
     def try_resume(self, path: Path) -> bool:
-        """Load `path` if it is a checkpoint of this very run; a stale one (other config/input) is ignored."""
+        """Load `path` if it is a checkpoint of this very run; a stale one (other config/input) is ignored, an
+        unreadable one (corrupt, or holding anything but tensors and plain containers) stops the stage."""
         if not path.is_file():
             return False
+        try:  # weights_only: a crafted checkpoint cannot run code on resume
+            sd = torch.load(path, weights_only=True)
+        except Exception as err:  # noqa: BLE001 - torch raises many types for a corrupt or unsafe file
+            first = (str(err).strip().splitlines() or [""])[0]
+            raise SmagaError(f"{path}: unreadable checkpoint ({type(err).__name__}: {first}); delete it to "
+                             "train from scratch") from None
         try:
-            self.load_state_dict(torch.load(path, weights_only=False), path)
+            self.load_state_dict(sd, path)
         except SmagaError:
             return False
         return True
