@@ -58,7 +58,7 @@ def test_lbs_stage_repeats_with_two_threads(ball_subject: Path, tmp_path: Path, 
         run_stage("train-lbs", compose([*overrides, f"paths.root={root}"]))
         summary = json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())
         runs.append((summary["l1_history"], torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt",
-                                                      weights_only=False)["model"]))
+                                                      weights_only=True)["model"]))
     (h0, m0), (h1, m1) = runs
     assert h0 == h1
     for key in m0:

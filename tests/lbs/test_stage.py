@@ -69,13 +69,13 @@ def test_resume_from_checkpoint_equals_uninterrupted_run(trained: Path, ball_sub
     with pytest.raises(KeyboardInterrupt):
         run_stage("train-lbs", _cfg(root))
     monkeypatch.setattr(lbs_train, "train_step", real_step)
-    ck = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=False)
+    ck = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=True)
     assert ck["iteration"] == 20
     run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
     summary = json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())
     assert summary["resumed_from_checkpoint"]
-    a = torch.load(trained / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=False)["model"]
-    b = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=False)["model"]
+    a = torch.load(trained / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=True)["model"]
+    b = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=True)["model"]
     assert a.keys() == b.keys()
     for key in a:
         torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
