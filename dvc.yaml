@@ -25,6 +25,27 @@ stages:
     outs:
       - ${paths.root}/data/prepared/${subject.name}
 
+  template:
+    # the body template (anny fitted to poses.npz's rest joints): what the LBS baseline binds to and PGI is
+    # compared with; read from the pose file alone, never from gt/
+    cmd: smaga template --params params.yaml
+    deps:
+      - src/smaga/__init__.py
+      - src/smaga/_lazy.py
+      - src/smaga/errors.py
+      - src/smaga/runtime.py
+      - src/smaga/template
+      - src/smaga/extract
+      - src/smaga/body
+      - src/smaga/io
+      - ${paths.root}/data/prepared/${subject.name}/poses.npz
+      - ${paths.root}/data/prepared/${subject.name}/meta.json
+    params:
+      - subject.name
+      - template
+    outs:
+      - ${paths.root}/data/template/${subject.name}
+
   nerf4d:
     cmd: smaga nerf4d --params params.yaml
     deps:
@@ -66,6 +87,8 @@ stages:
       - src/smaga/io
       - ${paths.root}/data/prepared/${subject.name}
       - ${paths.root}/models/nerf4d/${subject.name}
+      - ${paths.root}/data/template/${subject.name}
+      - src/smaga/template
     params:
       - seed
       - subject.name
@@ -164,10 +187,12 @@ stages:
       - src/smaga/errors.py
       - src/smaga/runtime.py
       - src/smaga/lbs
+      - src/smaga/template
       - src/smaga/render
       - src/smaga/body
       - src/smaga/io
       - ${paths.root}/data/prepared/${subject.name}
+      - ${paths.root}/data/template/${subject.name}
     params:
       - seed
       - device

@@ -71,6 +71,7 @@ extract:
   stride: 1
   max_frames: 0
   holdout: 0.0
+  takes: ''
   test_view_every: 30
   linear: false
   fps: 0.0
@@ -156,6 +157,11 @@ distill:
   template_gaussians: 20000
   opacity: 0.1
   eval_radius: 0.03
+template:
+  source: auto
+  smpl_model: ''
+  rig: cmu_mb
+  max_evaluations: 400
 lbs:
   canonical_frame: 0
   resume: true

@@ -10,6 +10,7 @@ defaults:
   - extract: default
   - nerf4d: default
   - distill: default
+  - template: default
   - lbs: default
   - graph: default
   - smad: default

@@ -155,3 +155,38 @@ def test_a_garment_change_reruns_the_subject(tiny_repo):
     assert set(status) == {"prepare"}, status  # downstream stages change only once prepare's output does
     out = sh_ok([sys.executable, "-m", "dvc", "repro", "prepare"], repo, env)
     assert stages_ran(out) == {"prepare"}
+
+
+def test_a_video_capture_runs_through_every_stage_without_ground_truth(tiny_repo):
+    """The tiny subject exported as a capture arrives (mp4, PNG masks, a pose file with its cameras, a takes
+    file), extracted with `source=video` and run by `dvc repro` to the report, with no gt/ anywhere."""
+    repo, env = tiny_repo
+    capture = repo / "data" / "raw" / "capture"
+    sh_ok([sys.executable, "-m", "smaga.cli", "export-capture", "data/prepared/skirt_long", str(capture)], repo, env)
+    assert not (capture / "gt").exists() and (capture / "cam00.mp4").is_file()
+    c = "data/raw/capture"
+    params = subprocess.run(
+        [sys.executable, "-m", "smaga.cli", "params", "profile=tiny", "subject=custom", "subject.name=capture",
+         "extract.source=video", f"extract.input={c}/cam00.mp4", "extract.mask.method=files",
+         f"extract.mask.path={c}/masks", f"extract.poses.file={c}/poses.npz", f"extract.takes={c}/takes.json",
+         "extract.crop=false", "extract.resolution=0"], cwd=repo, env=env, capture_output=True, text=True)
+    assert params.returncode == 0, params.stderr
+    (repo / "params.yaml").write_text(params.stdout)
+    out = sh_ok([sys.executable, "-m", "dvc", "repro"], repo, env)
+    stages = set(yaml.safe_load((repo / "dvc.yaml").read_text())["stages"])
+    methods = ("smad", "lbs", "smad_c0")
+    assert stages_ran(out) == {s for s in stages if s != "evaluate"} | {f"evaluate@{m}" for m in methods}, out[-2000:]
+    prepared = repo / "data" / "prepared" / "capture"
+    assert not (prepared / "gt").exists()  # the guard: no stage could have read ground truth
+    original = yaml.safe_load((repo / "data" / "prepared" / "skirt_long" / "splits.json").read_text())
+    extracted = yaml.safe_load((prepared / "splits.json").read_text())
+    assert extracted["test_pose"] == original["test_pose"]  # the takes file kept the sequences and unscored frames
+    fit = json.loads((repo / "data" / "template" / "capture" / "fit.json").read_text())
+    assert fit["joint_error_max_mm"] < 0.1  # the pose file's skeleton is the benchmark's own anny body
+    for m in methods:
+        doc = json.loads((repo / "reports" / "metrics" / "capture" / f"{m}.json").read_text())
+        assert doc["protocol"]["geometry"] == "no ground truth" and doc["protocol"]["splits_absent"] == ["test_view",
+                                                                                                         "ood"]
+        assert 10 < doc["test_pose"]["psnr"] < 40 and "garment_tracking_mm" not in doc["test_pose"]
+    page = (repo / "reports" / "index.html").read_text()
+    assert all(f"<th>{m}</th>" in page for m in methods) and 'id="not-measured"' in page

@@ -9,6 +9,7 @@ end: -1
 stride: 1
 max_frames: 0
 holdout: 0.0
+takes: ""  # a JSON of the input's takes (sequences, splits, unscored frames); replaces selection and holdout
 test_view_every: 30
 linear: false
 fps: 0.0

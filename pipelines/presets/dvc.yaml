@@ -32,6 +32,28 @@ stages:
       outs:
         - ${paths.root}/data/prepared/${key}
 
+  template:
+    foreach: ${presets.subjects}
+    do:
+      wdir: ../..
+      cmd: smaga template --params params.yaml --preset ${key}
+      deps:
+        - src/smaga/__init__.py
+        - src/smaga/_lazy.py
+        - src/smaga/errors.py
+        - src/smaga/runtime.py
+        - src/smaga/template
+        - src/smaga/extract
+        - src/smaga/body
+        - src/smaga/io
+        - ${paths.root}/data/prepared/${key}/poses.npz
+        - ${paths.root}/data/prepared/${key}/meta.json
+      params:
+        - presets.subjects.${key}.name
+        - template
+      outs:
+        - ${paths.root}/data/template/${key}
+
   nerf4d:
     foreach: ${presets.subjects}
     do:
@@ -79,6 +101,8 @@ stages:
         - src/smaga/io
         - ${paths.root}/data/prepared/${key}
         - ${paths.root}/models/nerf4d/${key}
+        - ${paths.root}/data/template/${key}
+        - src/smaga/template
       params:
         - seed
         - presets.subjects.${key}.name
@@ -188,10 +212,12 @@ stages:
         - src/smaga/errors.py
         - src/smaga/runtime.py
         - src/smaga/lbs
+        - src/smaga/template
         - src/smaga/render
         - src/smaga/body
         - src/smaga/io
         - ${paths.root}/data/prepared/${key}
+        - ${paths.root}/data/template/${key}
       params:
         - seed
         - device

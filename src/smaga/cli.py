@@ -25,6 +25,7 @@ __all__ = ["STAGES", "TOOLS", "main", "run_stage"]  # run_stage, STAGES: re-expo
 # verbs with their own argparse front end (not config driven)
 TOOLS: dict[str, str] = {
     "bench": "smaga.bench.cli:main",  # benchmarks of the renderer
+    "export-capture": "smaga.extract.capture:main",  # a prepared subject as a capture (mp4, masks, poses)
     "experiment": "smaga.experiments.cli:main",  # research probes, each with its own config (`smaga experiment`)
     "results": "smaga.results:main",  # the README's results table from the committed metrics
 }

@@ -27,6 +27,7 @@ from smaga.render.config import RenderConfig
 from smaga.report.config import ReportConfig
 from smaga.smad.config import SmadConfig
 from smaga.synth.config import SubjectConfig, SynthConfig
+from smaga.template.config import TemplateConfig
 
 
 @dataclass
@@ -48,6 +49,7 @@ class SmagaConfig:
     extract: ExtractConfig = field(default_factory=ExtractConfig)
     nerf4d: NeRF4DConfig = field(default_factory=NeRF4DConfig)
     distill: DistillConfig = field(default_factory=DistillConfig)
+    template: TemplateConfig = field(default_factory=TemplateConfig)
     lbs: LbsConfig = field(default_factory=LbsConfig)
     graph: GraphConfig = field(default_factory=GraphConfig)
     smad: SmadConfig = field(default_factory=SmadConfig)

@@ -24,6 +24,10 @@ class PathsConfig:
         """Canonical Gaussians (.ply) of a subject: PGI output and the template initialisation."""
         return self.base / "data" / "canonical" / subject
 
+    def template(self, subject: str) -> Path:
+        """The body template of a subject (`smaga template`): template.npz and fit.json."""
+        return self.base / "data" / "template" / subject
+
     def models(self, stage: str, subject: str) -> Path:
         """Checkpoints and logs of a training stage."""
         return self.base / "models" / stage / subject

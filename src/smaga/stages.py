@@ -24,6 +24,7 @@ STAGES: dict[str, str] = {
     "report": "smaga.report.stage:run",
     "nerf4d": "smaga.nerf4d.stage:run",
     "distill": "smaga.distill.stage:run",
+    "template": "smaga.template.stage:run",
     "train-lbs": "smaga.lbs.stage:run",
     "graph": "smaga.graph.stage:run",
     "train-smad": "smaga.smad.stage:run",

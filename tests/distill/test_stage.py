@@ -51,15 +51,17 @@ def test_distilled_centres_lie_on_the_ball(pgi_run):
 
 
 def test_template_and_metrics(pgi_run):
-    root, _, cfg = pgi_run
+    root, subject, cfg = pgi_run
     out = root / "data" / "canonical" / "ball"
     t = read_ply(out / "template.ply")
-    assert len(t.means) == 100  # the ball's "body" is a 100-point cloud: its vertices, all of them
+    assert len(t.means) == cfg.distill.template_gaussians  # sampled on the template: the ball points' hull
+    r = np.linalg.norm(t.means - ball_centre(subject), axis=1)
+    assert r.max() <= RADIUS + 1e-6 and np.median(r) > RADIUS - 0.03  # on the hull, inside the sphere
     m = json.loads((out / "pgi_metrics.json").read_text())
     for key in ("coverage_gaussians", "coverage_template", "precision_gaussians", "precision_template",
                 "silhouette_iou"):
         assert 0.0 <= m[key] <= 1.0, key
-    assert m["precision_template"] == 1.0  # template points are ground-truth vertices
+    assert m["ground_truth"] is True
     assert m["coverage_gaussians"] > 0.5  # (the ball's ground truth is a sparse point cloud: precision is low)
     # the ball has no faces to rasterise, so no ray has a ground-truth depth: counted as none, not as zeros
     assert m["depth_rays"] == 0 and all(math.isnan(m[k]) for k in ("depth_within", "depth_median_error"))
@@ -138,7 +140,7 @@ def test_distill_drops_voxels_outside_the_silhouettes(pgi_run, tmp_path):
     metrics = {}
     for name, fraction in (("off", 0.0), ("strict", 1.0)):
         dest = tmp_path / name
-        for part in ("data/prepared", "models/nerf4d"):
+        for part in ("data/prepared", "data/template", "models/nerf4d"):
             shutil.copytree(root / part, dest / part)
         cfg = compose([f"paths.root={dest}", "subject.name=ball", "profile=tiny",
                        f"distill.silhouette_fraction={fraction}", "distill.silhouette_dilate_px=0"])

@@ -82,3 +82,43 @@ def test_clean_removes_speckle_and_fills_holes():
     m[2, 2] = m[35, 5] = True  # speckle
     got = clean(m, MaskConfig(open_radius=0, close_radius=0, min_object_area=4, max_hole_area=16))
     assert got[19, 19] and not got[2, 2] and not got[35, 5] and got.sum() == 400
+
+
+def _video(tmp, n=3):
+    import imageio_ffmpeg
+
+    (tmp / "msk").mkdir()
+    w = imageio_ffmpeg.write_frames(str(tmp / "clip.mp4"), (16, 16), fps=25.0, macro_block_size=16)
+    w.send(None)
+    for i in range(n):
+        rgb = np.zeros((16, 16, 3))
+        rgb[4:12, 4:12] = 0.8
+        w.send(np.ascontiguousarray((rgb * 255).astype(np.uint8)))
+        write_image(tmp / "msk" / f"{i:02d}.png", rgb[..., 0] > 0)
+    w.close()
+    return ["extract.source=video", f"extract.input={tmp / 'clip.mp4'}", "extract.mask.method=files",
+            f"extract.mask.path={tmp / 'msk'}", f"extract.poses.file={prepared_pose_file(tmp / 'p.npz', n)}"]
+
+
+@pytest.mark.parametrize("case, pattern", [
+    ("undecodable", r"clip.mp4: cannot decode video"),
+    ("no_mask_folder", r"nomasks"),
+    ("pose_rows", r"p.npz: 5 pose rows but the input has 3 frames"),
+])
+def test_a_bad_capture_names_its_file_and_writes_nothing(tmp_path, case, pattern):
+    args = _video(tmp_path)
+    if case == "undecodable":
+        (tmp_path / "clip.mp4").write_bytes(b"\x00\x00\x00\x18ftypmp42 and then nothing")
+    if case == "no_mask_folder":
+        args[3] = f"extract.mask.path={tmp_path / 'nomasks'}"
+    if case == "pose_rows":
+        prepared_pose_file(tmp_path / "p.npz", 5)
+    with pytest.raises(SmagaError, match=pattern) as err:
+        _run(tmp_path, *args)
+    assert "\n" not in str(err.value)
+    assert not (tmp_path / "out" / "data" / "prepared").exists() or not any((tmp_path / "out" / "data" / "prepared").iterdir())
+
+
+def test_the_capture_used_above_extracts_when_nothing_is_wrong(tmp_path):
+    _run(tmp_path, *_video(tmp_path))
+    assert (tmp_path / "out" / "data" / "prepared" / "bad" / "splits.json").is_file()

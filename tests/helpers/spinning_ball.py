@@ -19,12 +19,14 @@ from smaga.io.ply import read_ply
 from smaga.io.subject import PreparedSubject, SubjectWriter
 from smaga.stages import run_stage
 from tests.helpers import make_ball_subject
+from tests.helpers.templates import write_root_bound_template
 
 RADIUS = 0.25
 
 
 def make_spinning_ball(root: Path, size: int = 40, frames_per_seq: int = 8) -> Path:
-    """Write <root>/data/prepared/ball and return its folder."""
+    """Write <root>/data/prepared/ball (and its body template under <root>/data/template/ball); return the
+    subject's folder."""
     dest = make_ball_subject(root / "data" / "prepared", size=size, frames_per_seq=frames_per_seq)
     subject = PreparedSubject(dest)
     poses = subject.poses()
@@ -34,6 +36,7 @@ def make_spinning_ball(root: Path, size: int = 40, frames_per_seq: int = 8) -> P
     poses.rotations = np.zeros_like(poses.rotations)
     poses.rotations[:, 0, 2] = 2 * np.pi * np.arange(T) / n_train
     SubjectWriter(dest).poses(poses)
+    write_root_bound_template(root, dest)  # the ball is on no anny rig: its template is supplied, as a user's
     return dest
 
 

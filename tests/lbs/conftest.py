@@ -13,6 +13,8 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
+from tests.helpers.templates import write_root_bound_template
+
 
 def make_ball_root(ball_subject: Path, root: Path) -> Path:
     """Copy the ball subject under `root`/data/prepared/ball with a meshed, root-bound template."""
@@ -23,6 +25,7 @@ def make_ball_root(ball_subject: Path, root: Path) -> Path:
     weights = np.zeros_like(np.load(dest / "gt" / "skinning_weights.npy"))
     weights[:, 0] = 1.0
     np.save(dest / "gt" / "skinning_weights.npy", weights)
+    write_root_bound_template(root, dest)
     return root
 
 

@@ -17,6 +17,8 @@ from smaga.errors import SmagaError
 from smaga.io.images import read_image
 from smaga.io.subject import PreparedSubject
 from smaga.lbs import train as lbs_train
+from smaga.template.body import BodyTemplate, save_template, template_file
+from tests.helpers.templates import write_root_bound_template
 
 from .conftest import make_ball_root
 
@@ -81,11 +83,17 @@ def test_resume_from_checkpoint_equals_uninterrupted_run(trained: Path, ball_sub
         torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
 
 
-def test_missing_template_faces_is_reported(ball_subject: Path, tmp_path: Path):
+def test_a_missing_or_faceless_template_is_reported(ball_subject: Path, tmp_path: Path):
     dest = tmp_path / "data" / "prepared" / "ball"
-    shutil.copytree(ball_subject, dest)  # the shared fixture's body has no faces
-    with pytest.raises(SmagaError, match="body_faces.npy"):
+    shutil.copytree(ball_subject, dest)
+    with pytest.raises(SmagaError, match="template.npz: missing"):
         run_stage("train-lbs", _cfg(tmp_path))
+    t = write_root_bound_template(tmp_path, dest)
+    save_template(template_file(tmp_path / "data" / "template" / "ball"),
+                  BodyTemplate(t.rest_vertices, np.zeros((0, 3), np.int64), t.weights, t.rest_joints))
+    with pytest.raises(SmagaError, match=r"template.npz: faces shape \[0, 3\]"):
+        run_stage("train-lbs", _cfg(tmp_path))
+    assert not (tmp_path / "models" / "lbs" / "ball" / "checkpoint.pt").exists()
 
 
 def test_bad_config_value_is_reported(tmp_path: Path):

@@ -16,7 +16,7 @@ import torch
 from smaga.errors import SmagaError
 
 PHENOTYPE_KEYS = ("gender", "age", "muscle", "weight", "height", "proportions")
-RIGS = ("cmu_mb", "mixamo", "game_engine", "default")
+RIGS = ("cmu_mb", "mixamo", "game_engine")  # anny 0.6.2 names "default" but cannot build it
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,7 @@ from smaga.errors import SmagaError
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d import Grid, NeRF4D, SkeletonWarp, Views, load_views
 from smaga.scene import ClothedScene
+from smaga.template import BodyTemplate, read_template, template_file
 
 if TYPE_CHECKING:
     from smaga.config import SmagaConfig
@@ -69,10 +70,10 @@ def clusters(pts: np.ndarray, density: np.ndarray, n: int, grid: Grid) -> tuple[
     return labels, cluster_means(pts, labels, density)
 
 
-def template_gaussians(subject: PreparedSubject, frame: int, c: DistillConfig, seed: int) -> dict[str, np.ndarray]:
-    """Gaussians sampled on the ground-truth body surface at the canonical frame (grey, kNN scales)."""
-    verts = np.asarray(subject.gt("body_vertices")[frame], np.float64)
-    faces = np.asarray(subject.gt("body_faces"), np.int64)
+def template_gaussians(body: BodyTemplate, subject: PreparedSubject, frame: int, c: DistillConfig,
+                       seed: int) -> dict[str, np.ndarray]:
+    """Gaussians sampled on the body template's surface posed at the canonical frame (grey, kNN scales)."""
+    verts, faces = body.posed(subject.poses(), [frame])[0], body.faces
     means = sample_surface(verts, faces, c.template_gaussians, np.random.default_rng(seed))
     return {"means": means, "rgb": np.full((len(means), 3), _TEMPLATE_GREY), "scale": knn_scale(means)}
 
@@ -114,9 +115,9 @@ def silhouette_of(c: DistillConfig, warp: SkeletonWarp, views: Views) -> Silhoue
 
 
 def distil(cfg: SmagaConfig, model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, meta: dict,
-           subject: PreparedSubject, iou: float) -> tuple[dict, dict | None, dict]:
+           subject: PreparedSubject, iou: float) -> tuple[dict, dict, dict]:
     """A trained 4D NeRF (and its checkpoint's provenance `meta`) -> the PGI Gaussians, the template Gaussians
-    (None without gt/) and the summary that pgi_metrics.json holds (`iou`: the NeRF's silhouette IoU)."""
+    (on `smaga template`'s body) and the summary that pgi_metrics.json holds (`iou`: the NeRF's silhouette IoU)."""
     c = cfg.distill
     frame = int(meta["frames"][0])  # the canonical frame: the first training frame
     warp = warp_of(subject, meta)
@@ -124,12 +125,13 @@ def distil(cfg: SmagaConfig, model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, 
     rays = training_rays(c, model, warp, views, hull, hull_occ)
     pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays,
                             silhouette_of(c, warp, views) if c.silhouette_fraction > 0 else None)
-    template = template_gaussians(subject, frame, c, cfg.seed) if subject.has_gt() else None
+    body = read_template(template_file(cfg.paths.template(cfg.subject.name)), len(subject.poses().joint_names))
+    template = template_gaussians(body, subject, frame, c, cfg.seed)
     summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]),
                "carved_voxels": int(pgi["carved"]), "interior_voxels": int(pgi["interior"]),
                "outside_voxels": int(pgi["outside"]),
-               "canonical_frame": frame}
-    if template is not None:
+               "canonical_frame": frame, "ground_truth": subject.has_gt()}
+    if subject.has_gt():  # scoring only: the Gaussians above never saw gt/
         summary |= pgi_metrics(subject, frame, pgi["means"], template["means"], c.eval_radius, cfg.seed)
         summary |= {"silhouette_iou": iou, "radius": c.eval_radius, "n_template": len(template["means"])}
         if rays is not None:  # where the NeRF's own surfaces lie along its training rays

@@ -2,8 +2,9 @@
 
 Writes <root>/data/canonical/<subject>/:
   gaussians.ply      PGI: thresholded time-averaged density, clustered into at most N isotropic Gaussians
-  template.ply       Gaussians sampled on the body mesh at the canonical frame (subjects with gt/ only)
-  pgi_metrics.json   coverage / precision against gt/ and the 4D NeRF's silhouette IoU (subjects with gt/)
+  template.ply       Gaussians sampled on the body template (`smaga template`) at the canonical frame
+  pgi_metrics.json   counts; with gt/ (scoring only), coverage / precision and the 4D NeRF's silhouette IoU;
+                     without it, "ground_truth": false
 """
 
 from __future__ import annotations
@@ -57,8 +58,7 @@ def run(cfg: SmagaConfig) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_dir(out) as tmp:
         write_gaussians(tmp / "gaussians.ply", pgi, c.opacity)
-        if template is not None:
-            write_gaussians(tmp / "template.ply", template, c.opacity)
-            (tmp / "pgi_metrics.json").write_text(json.dumps(summary, indent=1, allow_nan=True))
+        write_gaussians(tmp / "template.ply", template, c.opacity)
+        (tmp / "pgi_metrics.json").write_text(json.dumps(summary, indent=1, allow_nan=True))
     parts = [f"{k} {v:.3f}" for k, v in summary.items() if isinstance(v, float) and math.isfinite(v)]
     print(f"distill: {subject.name}: {summary['n_gaussians']} Gaussians; " + ", ".join(parts))

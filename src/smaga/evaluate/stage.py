@@ -12,6 +12,7 @@ Every method is scored before anything is written, so a bad render leaves no out
 
 from __future__ import annotations
 
+import dataclasses
 import json
 from importlib import metadata
 from pathlib import Path
@@ -24,7 +25,7 @@ from smaga.evaluate import real_lpips, scoring
 from smaga.evaluate.config import EvaluateConfig
 from smaga.evaluate.renders import MethodRenders
 from smaga.io.atomic import atomic_file, write_text
-from smaga.io.subject import PreparedSubject, Split
+from smaga.io.subject import PreparedSubject, Split, present_splits
 
 GEOMETRY_COLUMNS = ["split", "sequence", "t", "scored", *scoring.GEOMETRY_METRICS]
 LIBRARIES = ("numpy", "scipy", "scikit-image", "openimageio", "smaga", "lpips")
@@ -61,7 +62,8 @@ def protocol(cfg: EvaluateConfig, subject: PreparedSubject, splits: dict[str, Sp
         "lpips_proxy": {"scales": cfg.lpips_proxy.scales, "c": cfg.lpips_proxy.c},
         "lpips": f"lpips package, net={cfg.lpips_net}, inputs in [-1, 1]" if lpips_used else "not computed",
         "motion_spike_factor": cfg.motion.spike_factor,
-        "geometry": "gt/" if subject.has_gt() else "none",
+        # the 3D errors need the true surfaces: a capture has none, and says so rather than scoring 0
+        "geometry": "gt/" if subject.has_gt() else "no ground truth",
         # the definitions are versioned with the code; the full text would flood `dvc metrics show`
         "definitions": "docs/evaluation.md",
         "splits": list(cfg.splits),
@@ -99,14 +101,13 @@ def run(cfg: SmagaConfig) -> None:
     ecfg.check()
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     splits = subject.splits()
-    missing = [s for s in ecfg.splits if s not in splits]
-    if missing:
-        raise SmagaError(f"{subject.root / 'splits.json'}: no split {missing} (config key 'evaluate.splits')")
+    scored, absent = present_splits(subject, list(ecfg.splits), "evaluate.splits")
+    ecfg = dataclasses.replace(ecfg, splits=scored)
     # every method's folder is checked before any scoring, so a missing one fails in seconds
     renders = {m: MethodRenders(cfg.paths.renders(m, cfg.subject.name), m) for m in ecfg.methods}
     lpips = real_lpips.load(ecfg.lpips_net) if ecfg.lpips == "auto" else None
     scores = {m: score_method(subject, splits, r, ecfg, lpips) for m, r in renders.items()}
-    proto = protocol(ecfg, subject, splits, lpips is not None)
+    proto = protocol(ecfg, subject, splits, lpips is not None) | {"splits_absent": absent}
     folder = metrics_dir(cfg)
     folder.mkdir(parents=True, exist_ok=True)
     for method, method_scores in scores.items():

@@ -51,6 +51,8 @@ class ExtractConfig:
     stride: int = 1  # keep every stride-th frame from start
     max_frames: int = 0  # keep at most this many frames; 0 = no limit
     holdout: float = 0.0  # video / images / custom splits: trailing fraction of frames held out as test_pose
+    takes: str = ""  # video / images: a JSON of the input's takes (sequences, their split, unscored frames);
+    # replaces the frame selection and holdout (docs/extract.md#takes)
     test_view_every: int = 30  # dress4d / zju presets: held-out cameras see every k-th training frame
     linear: bool = False  # images: treat non-EXR input as linear light (EXR always is); converted to sRGB
     fps: float = 0.0  # frame rate of image folders (video: read from the file; datasets: known); 0 = 30

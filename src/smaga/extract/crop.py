@@ -49,12 +49,19 @@ def subject_box(bbox: tuple[int, int, int, int] | None, width: int, height: int,
     return Box(x0, y0, w, h, max(1, int(round(w * s))), max(1, int(round(h * s))))
 
 
-def crop_camera(cam: Camera, box: Box) -> Camera:
+def crop_K(K: np.ndarray, box: Box) -> np.ndarray:
+    """Intrinsics [..., 3, 3] after the crop and resize of `box` (u -> (u - x0) sx, v -> (v - y0) sy)."""
     sx, sy = box.scale
-    K = cam.K.copy()
-    K[0, 0], K[0, 1], K[0, 2] = K[0, 0] * sx, K[0, 1] * sx, (K[0, 2] - box.x0) * sx
-    K[1, 1], K[1, 2] = K[1, 1] * sy, (K[1, 2] - box.y0) * sy
-    return Camera(K=K, w2c=cam.w2c.copy(), width=box.out_w, height=box.out_h)
+    K = np.array(K, np.float64)
+    K[..., 0, 0], K[..., 0, 1], K[..., 0, 2] = K[..., 0, 0] * sx, K[..., 0, 1] * sx, (K[..., 0, 2] - box.x0) * sx
+    K[..., 1, 1], K[..., 1, 2] = K[..., 1, 1] * sy, (K[..., 1, 2] - box.y0) * sy
+    return K
+
+
+def crop_camera(cam: Camera, box: Box) -> Camera:
+    """The camera of the cropped, resized images (per-frame intrinsics too, when it has them)."""
+    K_frames = None if cam.K_frames is None else crop_K(cam.K_frames, box)
+    return Camera(K=crop_K(cam.K, box), w2c=cam.w2c.copy(), width=box.out_w, height=box.out_h, K_frames=K_frames)
 
 
 def crop_image(img: np.ndarray, box: Box) -> np.ndarray:

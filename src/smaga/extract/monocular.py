@@ -11,6 +11,7 @@ from smaga.errors import SmagaError
 from smaga.extract.config import ExtractConfig
 from smaga.extract.core import FrameSource, RawSubject, assemble, holdout_split, select_frames
 from smaga.extract.smpl import user_cameras
+from smaga.extract.takes import read_takes, takes_frames, takes_splits
 from smaga.io.subject import Camera
 
 
@@ -44,12 +45,19 @@ def monocular_subject(cfg: ExtractConfig, n_input: int, size: tuple[int, int], f
                          f"(use default)")
     if cfg.camera:
         raise SmagaError(f"extract.camera='{cfg.camera}': only dress4d has several cameras to choose from")
-    train, test_pose = holdout_split(select_frames(cfg, n_input), cfg.holdout)
+    takes = read_takes(Path(cfg.takes), n_input, cfg) if cfg.takes else None
+    if takes is None:
+        train, test_pose = holdout_split(select_frames(cfg, n_input), cfg.holdout)
+    else:
+        train, test_pose = (takes_frames(takes, s) for s in ("train", "test_pose"))
     images, _, index, splits, _ = assemble(0, [], train, test_pose, 1, lambda _c, i: image(i), None)
+    if takes is not None:
+        splits = takes_splits(takes, index)
     cam, cam_kind = default_camera(cfg, *size), "default (extract.fov_deg, camera_distance, camera_height)"
-    given = user_cameras(Path(cfg.poses.file)) if cfg.poses.file else None
+    given = user_cameras(Path(cfg.poses.file), index, n_input) if cfg.poses.file else None
     if given is not None:
-        cam, cam_kind = Camera(K=given[0], w2c=given[1], width=size[0], height=size[1]), "user (pose file)"
+        cam = Camera(K=given[0], w2c=given[1], width=size[0], height=size[1], K_frames=given[2])
+        cam_kind = "user (pose file)" + (", intrinsics per frame" if given[2] is not None else "")
     plates = [image(i) for i in plate_indices(cfg, n_input)]
     return RawSubject({"cam00": cam}, images, None, index, n_input, splits, fps, None, plates,
                       {**meta, "camera": cam_kind})

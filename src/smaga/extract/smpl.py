@@ -28,16 +28,14 @@ MODEL_HELP = ("download the SMPL body model (SMPL_NEUTRAL.pkl, or SMPL_MALE/FEMA
 PREPARED_KEYS = ("joint_names", "parents", "rest_joints", "rotations", "transl")
 
 
-def rest_joints(model_file: str, betas: np.ndarray) -> np.ndarray:
-    """[24, 3] rest-pose joints of the shaped SMPL template: J_regressor @ (v_template + shapedirs @ betas)."""
+def load_smpl(model_file: str):
+    """The user's SMPL model file loaded with smplx; SmagaError (one line) names a missing or bad file."""
     if not model_file:
         raise SmagaError(f"extract.poses.smpl_model is empty, but these poses are SMPL parameters: {MODEL_HELP}")
     path = Path(model_file)
     if not path.is_file():
         raise SmagaError(f"{path}: SMPL model file not found; {MODEL_HELP}")
-    import torch
     from smplx import SMPL
-    from smplx.lbs import blend_shapes, vertices2joints
     from smplx.utils import Struct
 
     try:
@@ -53,6 +51,16 @@ def rest_joints(model_file: str, betas: np.ndarray) -> np.ndarray:
     if model.J_regressor.shape[0] != 24 or not np.array_equal(parents, SMPL_PARENTS):
         raise SmagaError(f"{path}: not an SMPL model (J_regressor {tuple(model.J_regressor.shape)}, "
                          f"parents {parents.tolist()})")
+    return model
+
+
+def shaped_smpl(model_file: str, betas: np.ndarray) -> dict[str, np.ndarray]:
+    """The shaped SMPL body in its rest pose: vertices v_template + shapedirs betas [V, 3], faces [F, 3],
+    lbs weights [V, 24] and joints J_regressor @ vertices [24, 3] (float64)."""
+    import torch
+    from smplx.lbs import blend_shapes, vertices2joints
+
+    model = load_smpl(model_file)
     b = np.zeros(model.num_betas, np.float32)
     n = min(len(betas), model.num_betas)
     b[:n] = np.asarray(betas, np.float32).reshape(-1)[:n]
@@ -60,7 +68,26 @@ def rest_joints(model_file: str, betas: np.ndarray) -> np.ndarray:
         v = model.v_template[None] + blend_shapes(torch.from_numpy(b)[None], model.shapedirs)
         J = vertices2joints(model.J_regressor, v)[0].numpy().astype(np.float64)
     assert J.shape == (24, 3), J.shape
-    return J
+    return {"vertices": v[0].numpy().astype(np.float64), "faces": np.asarray(model.faces, np.int64),
+            "weights": model.lbs_weights.numpy().astype(np.float64), "joints": J}
+
+
+def rest_joints(model_file: str, betas: np.ndarray) -> np.ndarray:
+    """[24, 3] rest-pose joints of the shaped SMPL template: J_regressor @ (v_template + shapedirs @ betas)."""
+    return shaped_smpl(model_file, betas)["joints"]
+
+
+def smpl_shape(cfg_file: str, model_file: str, smpl: SmplParams | None) -> dict | None:
+    """What the SMPL template needs, for meta.json: the model file and the betas (from the user pose file when
+    one is given and holds SMPL arrays, else the dataset's); None for poses that are not SMPL parameters."""
+    if cfg_file:
+        d = load_npz(Path(cfg_file), "pose file")
+        if all(k in d for k in PREPARED_KEYS):
+            return None
+        smpl = smpl_from_arrays(d, cfg_file)
+    if smpl is None:
+        return None
+    return {"model": str(model_file), "betas": [float(b) for b in np.asarray(smpl.betas).reshape(-1)]}
 
 
 def smpl_to_poses(p: SmplParams, model_file: str) -> Poses:
@@ -133,12 +160,21 @@ def read_pose_file(path: Path, input_index: list[int], n_input: int, model_file:
     return smpl_to_poses(sub, model_file)
 
 
-def user_cameras(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
-    """Optional K [3, 3] and w2c [4, 4] (OpenCV, native resolution) stored in the user pose file."""
+def user_cameras(path: Path, input_index: list[int], n_input: int) -> tuple[np.ndarray, np.ndarray,
+                                                                            np.ndarray | None] | None:
+    """Optional cameras of the user pose file (OpenCV, native resolution): w2c [4, 4] and K, either [3, 3] or
+    one per input frame [n_input, 3, 3] (a camera that follows the subject). Returns (K, w2c, K per global
+    frame t or None), or None when the file has no camera."""
     d = load_npz(path, "pose file")
     if "K" not in d and "w2c" not in d:
         return None
-    if "K" not in d or "w2c" not in d or d["K"].shape != (3, 3) or d["w2c"].shape != (4, 4):
-        raise SmagaError(f"{path}: cameras need both K [3,3] and w2c [4,4] "
-                         f"(got {[(k, d[k].shape) for k in ('K', 'w2c') if k in d]})")
-    return d["K"].astype(np.float64), d["w2c"].astype(np.float64)
+    K = d.get("K")
+    if K is None or "w2c" not in d or d["w2c"].shape != (4, 4) or K.shape not in ((3, 3), (n_input, 3, 3)):
+        raise SmagaError(f"{path}: cameras need w2c [4,4] and K [3,3] or [{n_input},3,3] (one per input frame); "
+                         f"got {[(k, d[k].shape) for k in ('K', 'w2c') if k in d]}")
+    if not (np.isfinite(K).all() and np.isfinite(d["w2c"]).all()):
+        raise SmagaError(f"{path}: K or w2c has NaN or inf")
+    if K.ndim == 2:
+        return K.astype(np.float64), d["w2c"].astype(np.float64), None
+    per_t = K.astype(np.float64)[np.asarray(input_index)]
+    return per_t[0], d["w2c"].astype(np.float64), per_t

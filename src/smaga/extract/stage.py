@@ -16,7 +16,7 @@ from smaga.extract.config import SOURCES, ExtractConfig
 from smaga.extract.core import RawSubject
 from smaga.extract.crop import Box, crop_camera, crop_image, subject_box
 from smaga.extract.masking import MaskQuality, mask_fn
-from smaga.extract.smpl import read_pose_file, smpl_to_poses
+from smaga.extract.smpl import read_pose_file, smpl_shape, smpl_to_poses
 from smaga.io.atomic import atomic_dir
 from smaga.io.subject import Camera, Poses, SubjectWriter
 
@@ -100,5 +100,6 @@ def run(cfg: SmagaConfig) -> None:
         writer.splits(raw.splits)
         (tmp / "mask_quality.json").write_text(json.dumps(quality, indent=1))
         writer.meta({"generator": "smaga.extract", **raw.meta, "crop": boxes, "mask_method": ex.mask.method,
+                     "smpl": smpl_shape(ex.poses.file, ex.poses.smpl_model, raw.smpl),
                      "settings": dataclasses.asdict(ex)})
         writer.close()

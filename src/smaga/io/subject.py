@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 import json
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -116,6 +117,17 @@ class Poses:
 
 def _frame_name(t: int) -> str:
     return f"{t:05d}.png"
+
+
+def present_splits(subject: PreparedSubject, wanted: list[str], key: str) -> tuple[list[str], list[str]]:
+    """The splits of `wanted` (config key `key`) that the subject has, and those it has not, said on stderr: a
+    capture has no held-out views and no ood clip, and its stages render and score what it has."""
+    have = subject.splits()
+    absent = [s for s in wanted if s not in have]
+    if absent:
+        print(f"{subject.root / 'splits.json'}: no split {absent} ({key}); going on with the others",
+              file=sys.stderr)
+    return [s for s in wanted if s in have], absent
 
 
 class SubjectWriter:

@@ -1,6 +1,7 @@
 """`smaga train-lbs`: train the LBS baseline on the train split, then render every requested split.
 
-Reads  <root>/data/prepared/<subject>/ (frames, cameras, poses.npz, splits.json, gt/ body template)
+Reads  <root>/data/prepared/<subject>/ (frames, cameras, poses.npz, splits.json; never gt/)
+       <root>/data/template/<subject>/template.npz (the body template of `smaga template`)
 Writes <root>/models/lbs/<subject>/     checkpoint.pt (resume), dvclive/ (training log), summary.json
        <root>/data/renders/<subject>/lbs/<split>/...   renders and centres.npy for `evaluate`
 """
@@ -21,21 +22,21 @@ from omegaconf import OmegaConf
 from smaga.config import SmagaConfig
 from smaga.io.atomic import atomic_dir, write_text
 from smaga.io.digest import content_digest
-from smaga.io.subject import PreparedSubject
+from smaga.io.subject import PreparedSubject, present_splits
+from smaga.template import template_file
 from smaga.lbs import densify
 from smaga.lbs.data import canonical_frame, train_views
 from smaga.lbs.model import LbsAvatar
 from smaga.lbs.renders import render_split
-from smaga.lbs.template import TEMPLATE_ARRAYS, load_template
+from smaga.lbs.template import load_template
 from smaga.lbs.train import CHECKPOINT, FingerprintMismatch, TrainState, build_optimizer, load_checkpoint, train
 
 METHOD = "lbs"
 
 
-def fingerprint(cfg: SmagaConfig, subject_root: Path) -> str:
+def fingerprint(cfg: SmagaConfig, subject_root: Path, template: Path) -> str:
     """Hash of everything that changes the trained model (not logging, resume or which splits render): the
-    settings, the seed and the content of the prepared subject, the body template's gt/ arrays included (the one
-    part of gt/ the baseline reads)."""
+    settings, the seed and the content of the prepared subject and of the body template."""
     lbs = OmegaConf.to_container(OmegaConf.structured(cfg.lbs))
     assert isinstance(lbs, dict)
     for key in ("resume", "render_splits"):
@@ -43,9 +44,8 @@ def fingerprint(cfg: SmagaConfig, subject_root: Path) -> str:
     for key in ("checkpoint_every", "log_every"):
         lbs["train"].pop(key)
     render = OmegaConf.to_container(OmegaConf.structured(cfg.render))
-    template = [subject_root / "gt" / f"{name}.npy" for name in TEMPLATE_ARRAYS]
     doc = {"lbs": lbs, "render": render, "seed": cfg.seed, "subject": cfg.subject.name, "threads": cfg.threads,
-           "device": cfg.device, "inputs": content_digest(subject_root, *template)}
+           "device": cfg.device, "inputs": content_digest(subject_root, template)}
     return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -54,16 +54,17 @@ def run(cfg: SmagaConfig) -> None:
     device = torch.device(cfg.device)
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     canonical = canonical_frame(subject, cfg.lbs.canonical_frame)
-    n_joints = len(subject.poses().joint_names)
-    template = load_template(subject, canonical, n_joints)
+    template_path = template_file(cfg.paths.template(cfg.subject.name))
+    template = load_template(template_path, subject.poses(), canonical)
     torch.manual_seed(cfg.seed)  # network initialisation
     model = LbsAvatar(cfg.lbs, template, np.random.default_rng(cfg.seed)).to(device)
     data = train_views(subject, subject.splits()["train"], canonical).to(device)
+    rendered, absent = present_splits(subject, cfg.lbs.render_splits, "lbs.render_splits")
     rcfg = cfg.render
 
     out_dir = cfg.paths.models("lbs", cfg.subject.name)
     out_dir.mkdir(parents=True, exist_ok=True)
-    fp = fingerprint(cfg, subject.root)
+    fp = fingerprint(cfg, subject.root, template_path)
     state, opt, resumed = _start(cfg, model, out_dir, fp)
     from dvclive import Live
 
@@ -76,14 +77,14 @@ def run(cfg: SmagaConfig) -> None:
     start = time.perf_counter()
     scores = {}
     with atomic_dir(cfg.paths.renders(METHOD, cfg.subject.name)) as tmp:
-        for name in cfg.lbs.render_splits:
+        for name in rendered:
             (tmp / name).mkdir()
             scores[name] = render_split(model, subject, name, canonical, tmp / name, rcfg, device)
     summary = {
         "method": METHOD, "subject": cfg.subject.name, "iterations": state.iteration,
         "gaussians": model.n_gaussians, "resumed_from_checkpoint": resumed, "train_seconds": train_s,
         "render_seconds": time.perf_counter() - start, "l1_history": state.history,
-        "psnr_lbs_internal": {k: v["psnr"] for k, v in scores.items()},
+        "psnr_lbs_internal": {k: v["psnr"] for k, v in scores.items()}, "splits_absent": absent,
     }  # fmt: skip
     write_text(out_dir / "summary.json", json.dumps(summary, indent=1))
     for name, s in scores.items():

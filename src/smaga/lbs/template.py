@@ -1,25 +1,21 @@
 """The naked body template the LBS baseline binds its Gaussians to, and per-point template weights.
 
 A template is a triangle mesh in canonical space (the world space of the canonical frame) with per-vertex
-skinning weights over the subject's joints. For synthetic subjects it comes from `gt/`: body_vertices[c],
-body_faces and skinning_weights (anny). A real-data subject provides the same three arrays from its fitted
-body model (e.g. SMPL: the posed SMPL mesh of the canonical frame, SMPL's faces and its 24-joint weights,
-with poses.npz in the same joint order); docs/lbs.md lists the contract.
+skinning weights over the subject's joints: the rest-pose body of `smaga template` (fitted to the pose file,
+never read from ground truth) posed at the canonical frame.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import torch
 from scipy.spatial import cKDTree
 
 from smaga.errors import SmagaError
-from smaga.io.subject import PreparedSubject
-
-
-TEMPLATE_ARRAYS = ("body_vertices", "body_faces", "skinning_weights")  # what the template reads from gt/
+from smaga.io.subject import Poses
 
 
 @dataclass
@@ -40,32 +36,15 @@ class Template:
         return nearest_vertex_weights(points, self._tree, self.weights)
 
 
-def load_template(subject: PreparedSubject, frame: int, n_joints: int) -> Template:
-    """The body template of a prepared subject at global frame `frame`; SmagaError names a bad gt file."""
-    if not subject.has_gt():
-        raise SmagaError(f"{subject.root / 'gt'}: missing; the LBS baseline needs a body template "
-                         "(body_vertices, body_faces, skinning_weights; see docs/lbs.md)")  # fmt: skip
-    verts = subject.gt("body_vertices")
-    if verts.ndim != 3 or verts.shape[2] != 3 or not 0 <= frame < verts.shape[0]:
-        raise SmagaError(f"{subject.root / 'gt/body_vertices.npy'}: shape {list(verts.shape)}, "
-                         f"need [T, V, 3] with frame {frame} < T")  # fmt: skip
-    vertices = np.asarray(verts[frame], np.float64)
-    faces = np.asarray(subject.gt("body_faces"), np.int64)
-    weights = np.asarray(subject.gt("skinning_weights"), np.float64)
-    V = vertices.shape[0]
-    if faces.ndim != 2 or faces.shape[1] != 3 or faces.shape[0] == 0:
-        raise SmagaError(f"{subject.root / 'gt/body_faces.npy'}: shape {list(faces.shape)}, need [F>0, 3] "
-                         "(the template must be a triangle mesh)")  # fmt: skip
-    if faces.min() < 0 or faces.max() >= V:
-        raise SmagaError(f"{subject.root / 'gt/body_faces.npy'}: indices outside 0..{V - 1}")
-    if weights.shape != (V, n_joints):
-        raise SmagaError(f"{subject.root / 'gt/skinning_weights.npy'}: shape {list(weights.shape)}, "
-                         f"need [{V}, {n_joints}] (body vertices x joints of poses.npz)")  # fmt: skip
-    if not np.isfinite(vertices).all() or not np.isfinite(weights).all():
-        raise SmagaError(f"{subject.root / 'gt'}: body_vertices or skinning_weights contain NaN or inf")
-    if np.abs(weights.sum(1) - 1.0).max() > 1e-3 or weights.min() < -1e-6:
-        raise SmagaError(f"{subject.root / 'gt/skinning_weights.npy'}: rows must be non-negative and sum to 1")
-    return Template(vertices=vertices, faces=faces, weights=weights)
+def load_template(path: Path, poses: Poses, frame: int) -> Template:
+    """The body template of `smaga template` (file `path`) posed at global frame `frame` of `poses`; SmagaError
+    names a bad file."""
+    from smaga.template import read_template
+
+    body = read_template(path, len(poses.joint_names))
+    if not 0 <= frame < len(poses.rotations):
+        raise SmagaError(f"{path}: canonical frame {frame} outside the {len(poses.rotations)} frames of poses.npz")
+    return Template(vertices=body.posed(poses, [frame])[0], faces=body.faces, weights=body.weights)
 
 
 def nearest_vertex_weights(points: torch.Tensor, tree: cKDTree, weights: np.ndarray) -> torch.Tensor:

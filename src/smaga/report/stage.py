@@ -18,7 +18,7 @@ from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
 from smaga.evaluate import MethodRenders
 from smaga.io.atomic import write_text
-from smaga.io.subject import PreparedSubject
+from smaga.io.subject import SPLITS, PreparedSubject
 from smaga.report import media, paper, plots
 from smaga.report.config import ReportConfig
 
@@ -95,14 +95,15 @@ def spike_summary(docs: dict[str, dict], splits: list[str]) -> list[dict]:
 def comparison(subject: PreparedSubject, renders: dict[str, MethodRenders], cfg: ReportConfig) -> dict:
     """Side-by-side stills and the animation (gt | methods | error per method) of the compare split."""
     splits = subject.splits()
-    if cfg.compare_split not in splits:
-        raise SmagaError(f"{subject.root / 'splits.json'}: no split '{cfg.compare_split}' (report.compare_split)")
-    split = splits[cfg.compare_split]
+    # a capture may lack the configured split (ZJU-MoCap's standard protocol has no test_pose): show the first
+    # split it has; the heading names the split shown and "Not measured" lists the absent ones
+    name = cfg.compare_split if cfg.compare_split in splits else next(s for s in SPLITS if s in splits)
+    split = splits[name]
     cam, frames = split.cameras[0], split.frames
 
     def strip_at(t: int) -> np.ndarray:
         gt = subject.frame(cam, t)
-        preds = [r.image(cfg.compare_split, cam, t, gt.shape[:2]) for r in renders.values()]
+        preds = [r.image(name, cam, t, gt.shape[:2]) for r in renders.values()]
         panels = [gt, *preds, *(media.error_image(p, gt, cfg.error_gain) for p in preds)]
         return media.strip([media.enlarge(media.to_uint8(p), cfg.frame_height) for p in panels])
 
@@ -110,7 +111,7 @@ def comparison(subject: PreparedSubject, renders: dict[str, MethodRenders], cfg:
     anim_idx = np.unique(np.linspace(0, len(frames) - 1, max(min(cfg.anim_frames, len(frames)), 1)).round().astype(int))
     columns = ["ground truth", *renders, *(f"|{m} − gt| × {cfg.error_gain:g}" for m in renders)]
     return {
-        "split": cfg.compare_split, "cam": cam, "columns": columns,
+        "split": name, "cam": cam, "columns": columns,
         "stills": [{"t": frames[i], "uri": media.png_uri(strip_at(frames[i]))} for i in still_idx],
         "anim": media.gif_uri([strip_at(frames[i]) for i in anim_idx], cfg.anim_fps),
     }
@@ -126,6 +127,7 @@ def subject_section(cfg: SmagaConfig, name: str) -> dict:
     subject = PreparedSubject(cfg.paths.prepared(name))
     renders = {m: MethodRenders(cfg.paths.renders(m, name), m) for m in methods}
     geometry = {m: loaded[m][2] for m in methods if len(loaded[m][2])}
+    proto = docs[methods[0]].get("protocol", {})
     return {
         "name": name,
         "methods": methods,
@@ -134,7 +136,8 @@ def subject_section(cfg: SmagaConfig, name: str) -> dict:
         "motion_plot": plots.motion_plot({m: loaded[m][1] for m in methods}, splits),
         "geometry_plot": plots.geometry_plot(geometry, splits) if geometry else None,
         "comparison": comparison(subject, renders, cfg.report),
-        "protocol": json.dumps(docs[methods[0]].get("protocol", {}), indent=1),
+        "protocol": json.dumps(proto, indent=1),
+        "absent": {"geometry": proto.get("geometry") == "no ground truth", "splits": proto.get("splits_absent", [])},
     }
 
 
