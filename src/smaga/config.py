@@ -10,6 +10,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+import yaml
 from omegaconf import MISSING, DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
@@ -105,6 +106,8 @@ def check_groups(cfg: SmagaConfig, source: str = "config") -> None:
     """Run `check()` of every group of cfg whose dataclass has one; ConfigError (one line, naming the key)."""
     if cfg.threads < 1:
         raise ConfigError(f"{source}: key 'threads': {cfg.threads} < 1")
+    if Path(cfg.paths.root).exists() and not Path(cfg.paths.root).is_dir():
+        raise ConfigError(f"{source}: key 'paths.root': {cfg.paths.root} is a file, not a folder for the outputs")
     for f in fields(cfg):
         check = getattr(getattr(cfg, f.name), "check", None)
         if not callable(check):
@@ -168,6 +171,10 @@ def load_params(path: str | Path, overrides: list[str] | tuple[str, ...] = (),
             raw = OmegaConf.merge(raw, OmegaConf.from_dotlist(dotted))
     except OmegaConfBaseException as err:
         raise ConfigError(f"{path}: {str(err).splitlines()[0]}") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" (line {mark.line + 1})" if mark is not None else ""
+        raise ConfigError(f"{path}: not valid YAML{where}: {getattr(err, 'problem', None) or err}") from None
     return validate(raw, source=str(path))
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from smaga.errors import SmagaError
+
 
 def configure_torch(threads: int, device: str) -> None:
     """Thread count and deterministic kernels.
@@ -15,6 +17,21 @@ def configure_torch(threads: int, device: str) -> None:
     """
     import torch
 
+    if device.startswith("cuda") and not torch.cuda.is_available():
+        raise SmagaError(f"device={device}: this torch build sees no CUDA device (torch {torch.__version__}); "
+                         f"use device=cpu, or install a CUDA build on a GPU machine")
     torch.set_num_threads(threads)
     torch.use_deterministic_algorithms(True, warn_only=device != "cpu")
     torch.utils.deterministic.fill_uninitialized_memory = False
+
+
+def stop_unless_finite(stage: str, iteration: int, **values) -> None:
+    """SmagaError (one line) when a loss or gradient norm of a training step is NaN or inf: a diverged run stops
+    the stage, leaving its last checkpoint and its previous outputs as they were, instead of training on NaN."""
+    import math
+
+    bad = {k: float(v) for k, v in values.items() if not math.isfinite(float(v))}
+    if bad:
+        terms = ", ".join(f"{k} {v}" for k, v in bad.items())
+        raise SmagaError(f"{stage}: {terms} at iteration {iteration}; stopped (previous outputs and the last "
+                         f"checkpoint are kept; check the inputs for NaN and lower the learning rates)")

@@ -30,8 +30,9 @@ def read_canonical(path: Path) -> Gaussians:
                     log_scales=np.asarray(g.log_scales, np.float32), quats=np.asarray(g.quats, np.float32))
     if len(out) == 0:
         raise SmagaError(f"{path}: no Gaussians")
-    if not np.isfinite(out.means).all():
-        raise SmagaError(f"{path}: non-finite Gaussian positions")
+    for field in ("means", "colours_dc", "opacity_logit", "log_scales", "quats"):
+        if not np.isfinite(getattr(out, field)).all():
+            raise SmagaError(f"{path}: non-finite Gaussian {field}")
     return out
 
 

@@ -13,10 +13,38 @@ def _tmp_sibling(path: Path) -> Path:
     return path.with_name(f".{path.name}.tmp-{os.getpid()}")
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # someone else's live process
+        return True
+    return True
+
+
+def recover(path: str | Path) -> None:
+    """Undo what a killed writer of `path` left: its temporary siblings are removed, and when it died between
+    its two renames (the old output moved aside, the new one not yet in place) the old output is put back."""
+    path = Path(path)
+    if not path.parent.is_dir():
+        return
+    for kind in ("old", "tmp"):  # restore first: a dead writer's .old is the last good output
+        for sib in sorted(path.parent.glob(f".{path.name}.{kind}-*")):
+            pid = sib.name.rsplit("-", 1)[-1]
+            if not pid.isdigit() or _alive(int(pid)):
+                continue
+            if kind == "old" and not path.exists():
+                sib.rename(path)
+            else:
+                shutil.rmtree(sib, ignore_errors=True)
+
+
 @contextlib.contextmanager
 def atomic_dir(path: str | Path) -> Iterator[Path]:
     """Yield an empty temporary folder that replaces `path` only if the block succeeds."""
     path = Path(path)
+    recover(path)
     tmp = _tmp_sibling(path)
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)

@@ -90,6 +90,8 @@ def read_ply(path: str | Path) -> GaussianPly:
             element = words[1]
             if element != "vertex":
                 raise SmagaError(f"{path}: unexpected element '{element}' (a 3DGS file has only 'vertex')")
+            if len(words) != 3 or not words[2].isdigit():
+                raise SmagaError(f"{path}: bad element line '{line}' (expected 'element vertex COUNT')")
             n = int(words[2])
         elif words[0] == "property":
             if element != "vertex" or len(words) != 3 or words[1] not in _FLOAT_TYPES:

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import json
 import sys
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -227,6 +228,10 @@ class PreparedSubject:
             if K.shape != (3, 3) or w2c.shape != (4, 4) or bad_kt:
                 raise SmagaError(f"{self.root / 'cameras.json'}: camera {cam}: K {K.shape}, w2c {w2c.shape}"
                                  + (f", K_frames {Kt.shape} (expected [T, 3, 3])" if Kt is not None else ""))
+            if not (np.isfinite(K).all() and np.isfinite(w2c).all() and (Kt is None or np.isfinite(Kt).all())):
+                raise SmagaError(f"{self.root / 'cameras.json'}: camera {cam}: K or w2c has NaN or inf")
+            if size[0] < 1 or size[1] < 1:
+                raise SmagaError(f"{self.root / 'cameras.json'}: camera {cam}: size {size[0]}x{size[1]}")
             out[cam] = Camera(K=K, w2c=w2c, width=size[0], height=size[1], K_frames=Kt)
         if not out:
             raise SmagaError(f"{self.root / 'cameras.json'}: no cameras")
@@ -236,17 +241,20 @@ class PreparedSubject:
         path = self.root / "poses.npz"
         if not path.is_file():
             raise SmagaError(f"{path}: missing")
-        with np.load(path) as z:
-            try:
-                return Poses(
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                poses = Poses(
                     joint_names=[str(n) for n in z["joint_names"]],
                     parents=z["parents"],
                     rest_joints=z["rest_joints"],
                     rotations=z["rotations"],
                     transl=z["transl"],
                 )
-            except (KeyError, AssertionError) as err:
-                raise SmagaError(f"{path}: {err}") from None
+        except (KeyError, AssertionError, ValueError, OSError, zipfile.BadZipFile) as err:
+            raise SmagaError(f"{path}: not a pose file ({type(err).__name__}: {err})") from None
+        if not all(np.isfinite(a).all() for a in (poses.rest_joints, poses.rotations, poses.transl)):
+            raise SmagaError(f"{path}: rest_joints, rotations or transl has NaN or inf")
+        return poses
 
     def splits(self) -> dict[str, Split]:
         doc = self._json("splits.json")

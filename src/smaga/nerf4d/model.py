@@ -178,6 +178,9 @@ def load_checkpoint(path: Path) -> tuple[NeRF4D, Grid, torch.Tensor, dict[str, A
         raise SmagaError(f"{path}: 4D NeRF checkpoint not found (run `smaga nerf4d`)")
     try:
         doc = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # truncated, foreign or crafted: the safe unpickler's failures are all bad input
+        raise SmagaError(f"{path}: unreadable checkpoint ({type(err).__name__}: {str(err).splitlines()[0]})") from None
+    try:
         spec = FieldSpec(**_current_spec(path, doc["spec"]))
         model = NeRF4D(spec, np.asarray(doc["box"][0]), np.asarray(doc["box"][1]), doc["n_times"])
         model.load_state_dict(doc["state"])

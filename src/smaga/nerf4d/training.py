@@ -13,6 +13,7 @@ import torch
 from tqdm import tqdm
 
 from smaga.errors import SmagaError
+from smaga.runtime import stop_unless_finite
 from smaga.io.subject import PreparedSubject
 from smaga.nerf4d.config import NeRF4DConfig
 from smaga.nerf4d.hull import Grid, build_hull
@@ -149,6 +150,7 @@ def train(model: NeRF4D, warp: SkeletonWarp, views: Views, grid: Grid, occ: torc
         vids, pix = sample_rays(fg, bg, cfg, gen, weights)
         out, rgb, mask = render_batch(model, warp, views, grid, occ, near, far, vids, pix, cfg, gen)
         terms = losses(model, out, rgb, mask, cfg, frac)
+        stop_unless_finite("nerf4d", it, loss=terms["total"].detach())
         opt.zero_grad(set_to_none=True)
         terms["total"].backward()
         opt.step()

@@ -12,6 +12,7 @@ import torch
 from torch import Tensor
 
 from smaga.errors import SmagaError
+from smaga.runtime import stop_unless_finite
 from smaga.io.atomic import atomic_file
 from smaga.io.subject import PreparedSubject
 from smaga.smad.config import SmadConfig
@@ -160,6 +161,9 @@ class Trainer:
         losses["total"].backward()
         params = list(self.sim.parameters()) + ([] if self.traj is None else list(self.traj.parameters()))
         gnorm = torch.nn.utils.clip_grad_norm_(params, self.cfg.train.grad_clip)
+        # clip_grad_norm_ scales a NaN gradient to NaN: a non-finite step would poison every parameter
+        stop_unless_finite(f"train-smad ({self.cfg.method})", self.iteration, loss=losses["total"].detach(),
+                           grad_norm=gnorm)
         self.optim.step()
         self.sched.step()
         self.iteration += 1

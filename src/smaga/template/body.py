@@ -6,6 +6,7 @@ rest_joints [J, 3] (poses.npz's, so the template poses with the very transforms 
 
 from __future__ import annotations
 
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -54,7 +55,7 @@ def read_template(path: Path, n_joints: int) -> BodyTemplate:
     try:
         with np.load(path, allow_pickle=False) as d:
             arrays = {k: d[k] for k in ARRAYS}
-    except (OSError, ValueError, KeyError) as err:
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile) as err:
         raise SmagaError(f"{path}: not a body template ({type(err).__name__}: {err})") from None
     v, f, w, j = (arrays[k] for k in ARRAYS)
     if v.ndim != 2 or v.shape[1] != 3 or len(v) == 0:
