@@ -78,6 +78,7 @@ extract:
   fov_deg: 50.0
   camera_distance: 3.0
   camera_height: 1.0
+  allow_pickle: false
   crop: true
   crop_margin: 0.1
   resolution: 256

@@ -16,6 +16,7 @@ fps: 0.0
 fov_deg: 50.0
 camera_distance: 3.0
 camera_height: 1.0
+allow_pickle: false  # ZJU-MoCap, 4D-Dress and SMPL .pkl files are pickles (they can run code): opt in
 crop: true
 crop_margin: 0.1
 resolution: ${synth.resolution}  # the profile's image side

@@ -12,7 +12,9 @@ from smaga.io.subject import Camera, PreparedSubject
 
 
 def extract(tmp: Path, name: str, *overrides: str) -> PreparedSubject:
-    cfg = compose(["subject=custom", f"subject.name={name}", f"paths.root={tmp / 'out'}", *overrides])
+    # the fixtures are ours: every extraction here opts in to their pickles (test_bad_input checks the refusal)
+    cfg = compose(["subject=custom", f"subject.name={name}", f"paths.root={tmp / 'out'}",
+                   "extract.allow_pickle=true", *overrides])
     run(cfg)
     return PreparedSubject(cfg.paths.prepared(name))
 

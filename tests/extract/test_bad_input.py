@@ -17,7 +17,8 @@ from tests.extract.test_video_images import prepared_pose_file
 
 
 def _run(tmp, *overrides):
-    cfg = compose(["subject=custom", "subject.name=bad", f"paths.root={tmp / 'out'}", *overrides])
+    cfg = compose(["subject=custom", "subject.name=bad", f"paths.root={tmp / 'out'}", "extract.allow_pickle=true",
+                   *overrides])
     run(cfg)
 
 
@@ -122,3 +123,14 @@ def test_a_bad_capture_names_its_file_and_writes_nothing(tmp_path, case, pattern
 def test_the_capture_used_above_extracts_when_nothing_is_wrong(tmp_path):
     _run(tmp_path, *_video(tmp_path))
     assert (tmp_path / "out" / "data" / "prepared" / "bad" / "splits.json").is_file()
+
+
+@pytest.mark.parametrize("source, extra", [("zju_mocap", []), ("dress4d", []),
+                                           ("people_snapshot", ["extract.poses.smpl_model=/x/SMPL_NEUTRAL.pkl"])])
+def test_pickles_are_read_only_when_allowed(tmp_path, source, extra):
+    """Checked before any file is opened: the input need not even exist for the refusal."""
+    cfg = compose(["subject=custom", "subject.name=p", f"paths.root={tmp_path / 'out'}", f"extract.source={source}",
+                   f"extract.input={tmp_path / 'in'}", *extra])
+    with pytest.raises(SmagaError, match="unpickles them, which can run code; set extract.allow_pickle=true") as err:
+        run(cfg)
+    assert "\n" not in str(err.value) and not (tmp_path / "out").exists()

@@ -38,7 +38,7 @@ def test_a_dataset_layout_runs_through_every_stage_without_ground_truth(layout, 
         write_people_snapshot(tmp_path / "in", 12)
         extra = ["extract.split=custom", "extract.holdout=0.25"]
     overrides = [f"extract.source={layout}", f"extract.input={tmp_path / 'in'}", f"extract.poses.smpl_model={model}",
-                 "extract.resolution=24", *extra]
+                 "extract.resolution=24", "extract.allow_pickle=true", *extra]
     _run_all(tmp_path, overrides)
     assert not (tmp_path / "data" / "prepared" / "s" / "gt").exists()
     assert json.loads((tmp_path / "data" / "template" / "s" / "fit.json").read_text())["source"] == "smpl"
@@ -52,5 +52,5 @@ def test_without_the_smpl_model_a_layout_stops_at_extract(tmp_path: Path):
     write_people_snapshot(tmp_path / "in", 4)
     with pytest.raises(SmagaError, match="extract.poses.smpl_model is empty"):
         _run_all(tmp_path, ["extract.source=people_snapshot", f"extract.input={tmp_path / 'in'}",
-                            "extract.split=custom"])
+                            "extract.split=custom", "extract.allow_pickle=true"])
     assert not (tmp_path / "data").exists() or not any((tmp_path / "data").rglob("*.png"))

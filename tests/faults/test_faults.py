@@ -203,3 +203,18 @@ def test_the_cli_exits_2_with_one_line(case, args, pattern, tmp_path):
                           cwd=tmp_path, timeout=120)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 2 and len(lines) == 1 and re.search(pattern, lines[0]), proc.stderr[-2000:]
+
+
+@pytest.mark.parametrize("stage, files", [
+    ("nerf4d", ["models/nerf4d/ball/checkpoint.pt"]),
+    ("train-smad", ["models/smad/ball/checkpoint.pt", "models/smad/ball/model.pt"]),
+    ("train-lbs", ["models/lbs/ball/checkpoint.pt"]),
+])
+def test_two_identical_runs_write_byte_identical_model_files(done, tmp_path, stage, files):
+    out = []
+    for k in range(2):
+        root = tmp_path / f"run{k}"
+        shutil.copytree(done, root, ignore=shutil.ignore_patterns("checkpoint.pt", "model.pt"))
+        run_stage(stage, compose([*BASE, f"paths.root={root}"]))
+        out.append([(root / f).read_bytes() for f in files])
+    assert out[0] == out[1]

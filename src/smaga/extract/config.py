@@ -59,6 +59,8 @@ class ExtractConfig:
     fov_deg: float = 50.0  # video / images without user cameras: horizontal field of view of the camera
     camera_distance: float = 3.0  # video / images without user cameras: camera on -Y at this distance (m) ...
     camera_height: float = 1.0  # ... and this height (m), looking along +Y (world z up)
+    allow_pickle: bool = False  # read the pickles some layouts ship (ZJU-MoCap annots / params, 4D-Dress .pkl, an
+    # SMPL .pkl): a pickle can run code when read, so this is your statement that you trust the files
     crop: bool = True  # crop a square around the union of each camera's masks before resizing
     crop_margin: float = 0.1  # crop: extra border on every side, as a fraction of the subject's box
     resolution: int = 128  # output side in pixels (the profile's synth.resolution); 0 = keep native size

@@ -38,6 +38,22 @@ def read_source(cfg: ExtractConfig) -> RawSubject:
     return importlib.import_module(READERS[cfg.source]).read(cfg)
 
 
+# the layouts whose files are pickles (np.load(allow_pickle=True) or pickle.load), and what they are
+PICKLED = {"zju_mocap": "annots.npy and new_params/*.npy", "dress4d": "Capture/cameras.pkl and SMPL/*.pkl"}
+
+
+def refuse_pickles(cfg: ExtractConfig) -> None:
+    """Stop before reading when the input holds pickles and extract.allow_pickle is false (they can run code)."""
+    if cfg.allow_pickle:
+        return
+    what = PICKLED.get(cfg.source)
+    if what is None and cfg.poses.smpl_model.endswith(".pkl"):
+        what = f"the SMPL model {cfg.poses.smpl_model}"
+    if what is not None:
+        raise SmagaError(f"{cfg.input or cfg.poses.smpl_model}: reading {what} unpickles them, which can run code; "
+                         f"set extract.allow_pickle=true if you trust these files (or give an .npz SMPL model)")
+
+
 def poses_of(cfg: ExtractConfig, raw: RawSubject) -> Poses:
     if cfg.poses.file:
         poses = read_pose_file(Path(cfg.poses.file), raw.input_index, raw.n_input, cfg.poses.smpl_model)
@@ -79,6 +95,7 @@ def run(cfg: SmagaConfig) -> None:
     if cfg.subject.kind != "extracted":
         raise SmagaError(f"subject.kind='{cfg.subject.kind}' (subject {cfg.subject.name}): extract writes only "
                          f"'extracted' subjects; use subject=custom subject.name=NAME")
+    refuse_pickles(ex)
     raw = read_source(ex)
     poses = poses_of(ex, raw)
     masks = mask_fn(ex, raw)
