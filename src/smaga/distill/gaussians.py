@@ -19,7 +19,7 @@ from smaga.distill.grid import cluster_means, frame_samples, knn_scale, voxel_cl
 from smaga.distill.silhouette import silhouette_votes
 from smaga.distill.surface import coverage, dense_surface, precision, sample_surface
 from smaga.errors import SmagaError
-from smaga.io.subject import PreparedSubject
+from smaga.io.subject import Poses, PreparedSubject
 from smaga.nerf4d import Grid, NeRF4D, SkeletonWarp, Views, load_views
 from smaga.scene import ClothedScene
 from smaga.template import BodyTemplate, read_template, template_file
@@ -70,10 +70,10 @@ def clusters(pts: np.ndarray, density: np.ndarray, n: int, grid: Grid) -> tuple[
     return labels, cluster_means(pts, labels, density)
 
 
-def template_gaussians(body: BodyTemplate, subject: PreparedSubject, frame: int, c: DistillConfig,
+def template_gaussians(body: BodyTemplate, poses: Poses, frame: int, c: DistillConfig,
                        seed: int) -> dict[str, np.ndarray]:
     """Gaussians sampled on the body template's surface posed at the canonical frame (grey, kNN scales)."""
-    verts, faces = body.posed(subject.poses(), [frame])[0], body.faces
+    verts, faces = body.posed(poses, [frame])[0], body.faces
     means = sample_surface(verts, faces, c.template_gaussians, np.random.default_rng(seed))
     return {"means": means, "rgb": np.full((len(means), 3), _TEMPLATE_GREY), "scale": knn_scale(means)}
 
@@ -125,8 +125,9 @@ def distil(cfg: SmagaConfig, model: NeRF4D, hull: Grid, hull_occ: torch.Tensor, 
     rays = training_rays(c, model, warp, views, hull, hull_occ)
     pgi = distill_gaussians(model, hull, hull_occ, c, cfg.device, rays,
                             silhouette_of(c, warp, views) if c.silhouette_fraction > 0 else None)
-    body = read_template(template_file(cfg.paths.template(cfg.subject.name)), len(subject.poses().joint_names))
-    template = template_gaussians(body, subject, frame, c, cfg.seed)
+    poses = subject.poses()
+    body = read_template(template_file(cfg.paths.template(cfg.subject.name)), len(poses.joint_names))
+    template = template_gaussians(body, poses, frame, c, cfg.seed)
     summary = {"n_gaussians": len(pgi["means"]), "surviving_voxels": int(pgi["voxels"]),
                "carved_voxels": int(pgi["carved"]), "interior_voxels": int(pgi["interior"]),
                "outside_voxels": int(pgi["outside"]),

@@ -85,13 +85,15 @@ def select_frames(cfg: ExtractConfig, n: int) -> list[int]:
     return picked
 
 
-def require_default_selection(cfg: ExtractConfig, preset: str) -> None:
-    """Presets with fixed frames reject selection keys instead of silently ignoring them."""
+def require_default_selection(cfg: ExtractConfig, preset: str, owner: str = "",
+                              hint: str = "; use extract.split=custom to choose frames yourself") -> None:
+    """What fixes the frames (a split preset, or `owner`: a takes file) rejects the selection keys instead of
+    silently ignoring them."""
     default = ExtractConfig(source=cfg.source, input=cfg.input)
     for key in ("start", "end", "stride", "max_frames", "holdout"):
         if getattr(cfg, key) != getattr(default, key):
-            raise SmagaError(f"extract.{key}={getattr(cfg, key)} conflicts with split preset '{preset}', which "
-                             f"fixes its frames; use extract.split=custom to choose frames yourself")
+            raise SmagaError(f"extract.{key}={getattr(cfg, key)} conflicts with {owner or f'split preset {preset!r}'}"
+                             f", which fixes its frames{hint}")
 
 
 def list_images(folder: Path, what: str = "image") -> list[Path]:

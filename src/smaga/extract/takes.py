@@ -18,6 +18,7 @@ from pathlib import Path
 
 from smaga.errors import SmagaError
 from smaga.extract.config import ExtractConfig
+from smaga.extract.core import require_default_selection
 from smaga.io.subject import Sequence, Split
 
 SPLITS = ("train", "test_pose")
@@ -34,11 +35,7 @@ class Take:
 
 def read_takes(path: Path, n_input: int, cfg: ExtractConfig) -> list[Take]:
     """The takes of `path`, checked against an input of n_input frames; SmagaError names the file."""
-    default = ExtractConfig(source=cfg.source, input=cfg.input)
-    for key in ("start", "end", "stride", "max_frames", "holdout"):
-        if getattr(cfg, key) != getattr(default, key):
-            raise SmagaError(f"extract.{key}={getattr(cfg, key)} conflicts with extract.takes={path}, which "
-                             f"chooses the frames itself")
+    require_default_selection(cfg, "", owner=f"extract.takes={path}", hint="")
     if not path.is_file():
         raise SmagaError(f"{path}: takes file missing")
     try:
