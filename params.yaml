@@ -305,6 +305,10 @@ report:
   anim_fps: 10.0
   error_gain: 4.0
   frame_height: 160
+  videos:
+  - test_pose
+  - ood
+  video_crf: 23
 render:
   backend: auto
   tile_size: 8
@@ -527,3 +531,19 @@ presets:
         ood:
         - spinkick
         ood_speed: 1.0
+animate:
+  methods:
+  - smad
+  motion: ''
+  camera: cam00
+  out: ''
+  speed: 1.0
+  max_frames: 0
+  rest_prefix: true
+  remove_drift: true
+  ply: true
+  y_up: false
+  video: true
+  crf: 18
+  ground_truth: false
+  margin: 0.06

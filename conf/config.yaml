@@ -17,6 +17,7 @@ defaults:
   - render: default
   - ablations: default
   - presets: default
+  - animate: default
   - profile: default
   - override hydra/job_logging: stdout
 

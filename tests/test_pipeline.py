@@ -15,6 +15,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
@@ -190,3 +191,89 @@ def test_a_video_capture_runs_through_every_stage_without_ground_truth(tiny_repo
         assert 10 < doc["test_pose"]["psnr"] < 40 and "garment_tracking_mm" not in doc["test_pose"]
     page = (repo / "reports" / "index.html").read_text()
     assert all(f"<th>{m}</th>" in page for m in methods) and 'id="not-measured"' in page
+
+
+def _animate(repo: Path, env: dict[str, str], *args: str) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-m", "smaga.cli", "animate", "--params", "params.yaml", *args],
+                          cwd=repo, env=env, capture_output=True, text=True)
+
+
+def test_animate_drives_every_trained_method_with_a_new_motion(built, tmp_path):
+    """A DeepMimic clip the benchmark never uses, the three methods side by side from an orbiting camera: the
+    mp4 decodes with every frame, one .ply per frame and method reads back with plyfile as the trajectories."""
+    import plyfile
+
+    from smaga.io.video import LABEL_HEIGHT, read_video
+
+    out = tmp_path / "anim"
+    proc = _animate(built.repo, built.env, "motion=cartwheel", "methods=[smad,c0,lbs]", "camera=orbit",
+                    "max_frames=20", f"out={out}")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    doc = json.loads((out / "animate.json").read_text())
+    T = doc["frames"]
+    assert T == 4 + 3 + 20 and doc["rest_frames"] == 7  # tiny's settle and blend frames, then the clip
+    assert read_video(out / "video.mp4") == (T, (3 * 32, 32 + LABEL_HEIGHT))
+    with np.load(out / "motion.npz") as m:
+        assert m["rotations"].shape[:1] == (T,)
+    from smaga.body import load_bvh
+
+    assert load_bvh(out / "motion.bvh").local_rot.shape[0] == T  # the driving motion as BVH, CMU joint names
+    for method in ("smad", "smad_c0", "lbs"):
+        plys = sorted((out / method / "ply").glob("*.ply"))
+        assert len(plys) == T
+        with np.load(out / method / "trajectories.npz") as z:
+            means = z["means"]
+        assert means.shape[0] == T and np.isfinite(means).all()
+        for k in (0, T - 1):
+            v = plyfile.PlyData.read(str(plys[k]))["vertex"]
+            np.testing.assert_array_equal(np.stack([v["x"], v["y"], v["z"]], 1), means[k])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["anim"]  # no temporary sibling left
+
+
+def test_animate_with_ground_truth_on_a_test_pose_clip_scores_as_evaluate(built, tmp_path):
+    """The test_pose clip itself as the new motion: the simulated truth is that clip's frames again, and the
+    scores equal evaluate's over the same sequence."""
+    import pandas as pd
+
+    params = yaml.safe_load((built.repo / "params.yaml").read_text())
+    clip, cut = params["subject"]["motion"]["test_pose"][0], params["synth"]["max_frames_per_clip"]
+    out = tmp_path / "gt"
+    proc = _animate(built.repo, built.env, f"motion={clip}", "methods=[smad,lbs]", "ground_truth=true",
+                    f"max_frames={cut}", f"out={out}")
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    scores = json.loads((out / "metrics.json").read_text())["methods"]
+    metrics = built.repo / "reports" / "metrics" / "skirt_long"
+    for method in ("smad", "lbs"):
+        rows = pd.read_csv(metrics / f"{method}.frames.csv")
+        rows = rows[(rows["sequence"] == f"test_pose_{clip}") & rows["scored"]]
+        assert len(rows) == scores[method]["n_images"] > 0
+        assert scores[method]["psnr"] == pytest.approx(rows["psnr"].mean(), abs=0.05)
+        assert scores[method]["ssim"] == pytest.approx(rows["ssim"].mean(), abs=1e-3)
+        assert "garment_tracking_mm" in scores[method]
+    page = (out / "index.html").read_text()
+    assert 'id="metrics"' in page and "SMAD" in page and "LBS" in page
+
+
+def test_animate_refuses_bad_requests_in_one_line_and_writes_nothing(built, tmp_path):
+    np.savez(tmp_path / "few_joints.npz", rotations=np.zeros((10, 3, 3)), transl=np.zeros((10, 3)))
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    bvh = tmp_path / "no_legs.bvh"  # a CMU-named hierarchy without the leg chains
+    bvh.write_text("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition Zrotation "
+                   "Xrotation Yrotation\n JOINT Spine\n {\n  OFFSET 0 5 0\n  CHANNELS 3 Zrotation Xrotation Yrotation\n"
+                   "  End Site\n  {\n   OFFSET 0 5 0\n  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.0333333\n"
+                   + "0 0 0 0 0 0 0 0 0\n" * 2)
+    cases = [
+        (["motion=walk", "method=nope"], "no trained method 'nope'"),
+        ([f"motion={bvh}"], "BVH lacks joints"),
+        ([f"motion={tmp_path / 'few_joints.npz'}"], "rotations shape [10, 3, 3]"),
+        (["motion=walk", f"out={blocker / 'anim'}"], "cannot write the animation there"),
+    ]
+    for args, message in cases:
+        out = tmp_path / "out"
+        proc = _animate(built.repo, built.env, *args, *([] if any(a.startswith("out=") for a in args)
+                                                         else [f"out={out}"]))
+        assert proc.returncode == 2, (args, proc.stderr[-2000:])
+        lines = proc.stderr.strip().splitlines()
+        assert len(lines) == 1 and message in lines[0], (args, proc.stderr[-2000:])
+        assert not out.exists() and not list(tmp_path.glob(".out*")), args

@@ -6,3 +6,5 @@ anim_frames: 32
 anim_fps: 10.0
 error_gain: 4.0
 frame_height: 160
+videos: [test_pose, ood]
+video_crf: 23

@@ -6,6 +6,9 @@ Two ways to get a config:
                                                   `dvc exp run -S ...` edits reach the stage)
   smaga synth --params params.yaml --preset dress the same on a preset of `presets.subjects` (make presets)
 
+  smaga animate motion=spin methods=[smad,c0,lbs] camera=orbit   trained avatars driven by a new motion
+                                                  (short for animate.motion=..., docs/animate.md)
+
 The stage verbs live in smaga.stages; the tools below parse their own arguments:
   smaga bench render [--json]                     the renderer's benchmark
   smaga experiment [NAME [args]]                  the research probes (no NAME: the list)
@@ -46,6 +49,24 @@ def _hydra_stage(verb: str, args: list[str]) -> None:
     app()
 
 
+# `smaga animate`'s short keys: what a user types for the keys of the animate group
+ANIMATE_KEYS = ("motion", "methods", "camera", "ground_truth", "out", "ply", "y_up", "speed", "max_frames")
+
+
+def animate_aliases(args: list[str]) -> list[str]:
+    """`motion=spin` -> `animate.motion=spin`, `method=lbs` -> `animate.methods=[lbs]`; other arguments as given."""
+    out = []
+    for arg in args:
+        key, eq, value = arg.partition("=")
+        if eq and key == "method":
+            out.append(f"animate.methods=[{value}]")
+        elif eq and key in ANIMATE_KEYS:
+            out.append(f"animate.{key}={value}")
+        else:
+            out.append(arg)
+    return out
+
+
 def _option(args: list[str], flag: str) -> tuple[str, list[str]]:
     """The value after `flag` and the other arguments."""
     i = args.index(flag)
@@ -65,6 +86,8 @@ def main(argv: list[str] | None = None) -> None:
         print(_usage())
         return
     verb, args = argv[0], argv[1:]
+    if verb == "animate":
+        args = animate_aliases(args)
     try:
         if verb == "params":
             sys.stdout.write(to_yaml(compose(args)))

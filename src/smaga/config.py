@@ -16,6 +16,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from smaga.errors import SmagaError
 from smaga.ablations.config import AblationsConfig
+from smaga.animate.config import AnimateConfig
 from smaga.distill.config import DistillConfig
 from smaga.evaluate.config import EvaluateConfig
 from smaga.extract.config import ExtractConfig
@@ -59,6 +60,7 @@ class SmagaConfig:
     render: RenderConfig = field(default_factory=RenderConfig)
     ablations: AblationsConfig = field(default_factory=AblationsConfig)
     presets: PresetsConfig = field(default_factory=PresetsConfig)
+    animate: AnimateConfig = field(default_factory=AnimateConfig)
 
 
 class ConfigError(SmagaError):

@@ -31,6 +31,7 @@ STAGES: dict[str, str] = {
     "ablate": "smaga.ablations.stage:run",
     "ablation-tables": "smaga.ablations.tables:run",
     "preset-tables": "smaga.presets.tables:run",
+    "animate": "smaga.animate.stage:run",  # not in dvc.yaml: drives trained models with a new motion
 }
 
 

@@ -43,6 +43,25 @@ def test_page_shows_tables_plots_and_frames(page):
     assert "ablations/index.html" not in html
 
 
+def test_test_pose_and_ood_play_whole_as_inline_videos(page, tmp_path):
+    """Every frame of each split, ground truth | each method, an H.264 mp4 inlined in the page."""
+    import base64
+
+    from smaga.io.subject import PreparedSubject
+    from smaga.io.video import LABEL_HEIGHT, read_video
+
+    html = page.read_text()
+    videos = re.findall(r'<video class="split-video" data-split="([a-z_]+)"[^>]*src="data:video/mp4;base64,([^"]+)"',
+                        html)
+    assert [s for s, _ in videos] == ["test_pose", "ood"]
+    splits = PreparedSubject(page.parents[1] / "data" / "prepared" / "ball").splits()
+    for split, b64 in videos:
+        path = tmp_path / f"{split}.mp4"
+        path.write_bytes(base64.b64decode(b64))
+        n, (w, h) = read_video(path)
+        assert (n, w, h) == (len(splits[split].frames), 24 * (1 + len(STANDARD)), 24 + LABEL_HEIGHT)
+
+
 def test_report_is_deterministic(page):
     first = page.read_bytes()
     run_stage("report", config(page.parents[1]))

@@ -130,3 +130,15 @@ def summarise(scores: SplitScores, cfg: EvaluateConfig) -> dict[str, float]:
             out[key] = float(np.mean([r[key] for r in geometry_rows]))
         out["garment_error_mm_p95"] = float(np.percentile([r["garment_error_mm"] for r in geometry_rows], 95))
     return out
+
+
+def score_method(subject: PreparedSubject, splits: dict[str, Split], renders: MethodRenders, cfg: EvaluateConfig,
+                 lpips: Metric | None) -> dict[str, SplitScores]:
+    """Per-frame rows of every configured split of one method."""
+    out = {}
+    for name in cfg.splits:
+        scores = SplitScores(frames=score_images(subject, renders, name, splits[name], cfg, lpips))
+        if subject.has_gt():
+            scores.geometry = score_geometry(subject, renders, name, splits[name], cfg)
+        out[name] = scores
+    return out

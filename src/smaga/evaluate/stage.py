@@ -22,6 +22,7 @@ import pandas as pd
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
 from smaga.evaluate import real_lpips, scoring
+from smaga.evaluate.scoring import score_method
 from smaga.evaluate.config import EvaluateConfig
 from smaga.evaluate.renders import MethodRenders
 from smaga.io.atomic import atomic_file, write_text
@@ -69,18 +70,6 @@ def protocol(cfg: EvaluateConfig, subject: PreparedSubject, splits: dict[str, Sp
         "splits": list(cfg.splits),
         "libraries": _versions(),
     }
-
-
-def score_method(subject: PreparedSubject, splits: dict[str, Split], renders: MethodRenders, cfg: EvaluateConfig,
-                 lpips: real_lpips.Metric | None) -> dict[str, scoring.SplitScores]:
-    """Per-frame rows of every configured split of one method."""
-    out = {}
-    for name in cfg.splits:
-        scores = scoring.SplitScores(frames=scoring.score_images(subject, renders, name, splits[name], cfg, lpips))
-        if subject.has_gt():
-            scores.geometry = scoring.score_geometry(subject, renders, name, splits[name], cfg)
-        out[name] = scores
-    return out
 
 
 def _write(folder: Path, method: str, scores: dict[str, scoring.SplitScores], cfg: EvaluateConfig,

@@ -69,3 +69,19 @@ def figure_uri(fig) -> str:
     fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
     plt.close(fig)
     return "data:image/png;base64," + base64.b64encode(buf.getvalue()).decode("ascii")
+
+
+def mp4_uri(frames, fps: float, crf: int) -> str:
+    """A `data:video/mp4;base64,...` URI of H.264 frames (an iterable of [H, W, 3] uint8 or float in [0, 1]),
+    encoded one frame at a time (smaga.io.video)."""
+    import tempfile
+    from pathlib import Path
+
+    from smaga.io.video import VideoWriter
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "video.mp4"
+        with VideoWriter(path, fps, crf) as video:
+            for frame in frames:
+                video.write(frame)
+        return "data:video/mp4;base64," + base64.b64encode(path.read_bytes()).decode("ascii")

@@ -117,6 +117,27 @@ def comparison(subject: PreparedSubject, renders: dict[str, MethodRenders], cfg:
     }
 
 
+def videos(subject: PreparedSubject, renders: dict[str, MethodRenders], cfg: ReportConfig, fps: float) -> list[dict]:
+    """Every frame of each of `cfg.videos`' splits the subject has, ground truth | methods, as inline mp4s."""
+    from smaga.io.video import labelled_row
+
+    splits = subject.splits()
+    out = []
+    for name in [s for s in cfg.videos if s in splits]:
+        split = splits[name]
+        cam = split.cameras[0]
+
+        def frames(split=split, name=name, cam=cam):
+            for t in split.frames:
+                gt = subject.frame(cam, t)
+                yield labelled_row([gt, *(r.image(name, cam, t, gt.shape[:2]) for r in renders.values())],
+                                   ["ground truth", *renders])
+
+        out.append({"split": name, "cam": cam, "frames": len(split.frames),
+                    "uri": media.mp4_uri(frames(), fps, cfg.video_crf)})
+    return out
+
+
 def subject_section(cfg: SmagaConfig, name: str) -> dict:
     """Everything the template shows for one subject."""
     folder = cfg.paths.reports() / "metrics" / name
@@ -136,6 +157,7 @@ def subject_section(cfg: SmagaConfig, name: str) -> dict:
         "motion_plot": plots.motion_plot({m: loaded[m][1] for m in methods}, splits),
         "geometry_plot": plots.geometry_plot(geometry, splits) if geometry else None,
         "comparison": comparison(subject, renders, cfg.report),
+        "videos": videos(subject, renders, cfg.report, subject.fps()),
         "protocol": json.dumps(proto, indent=1),
         "absent": {"geometry": proto.get("geometry") == "no ground truth", "splits": proto.get("splits_absent", [])},
     }

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 
 import torch
@@ -56,3 +56,14 @@ def rollout(sim: Smad, drv: Driving, state: State, n_frames: int, include_start:
 def rollout_sequence(sim: Smad, drv: Driving) -> list[NodeGaussians]:
     """Every frame of a sequence, from its settled rest state, driven only by its poses (inference)."""
     return rollout(sim, drv, sim.initial_state(0), drv.n_frames, include_start=True).gaussians
+
+
+@torch.no_grad()
+def rollout_stream(sim: Smad, drv: Driving) -> Iterator[NodeGaussians]:
+    """The frames of `rollout_sequence`, one at a time: a long motion's memory stays flat in its length."""
+    state = sim.initial_state(0)
+    for t in range(drv.n_frames):
+        ev = sim.evaluate(drv, state, None)
+        yield sim.gaussians(drv, state, ev.h)
+        if t + 1 < drv.n_frames:
+            state = sim.integrate(state, ev.accel, drv.dt)

@@ -14,34 +14,15 @@ from dataclasses import asdict
 import numpy as np
 from tqdm import tqdm
 
-from smaga.body import BodyModel, load_body
+from smaga.body import load_body
 from smaga.config import SmagaConfig
 from smaga.io.atomic import atomic_dir
-from smaga.io.subject import Camera, Poses, Sequence, Split, SubjectWriter
-from smaga.scene import Layered, Mesh, Texture, render_meshes
+from smaga.io.subject import Poses, Sequence, Split, SubjectWriter
 from smaga.synth.cameras import follow_cameras, frame_cameras
 from smaga.synth.contact_sheet import write_contact_sheet
-from smaga.synth.garment import Garment, make_garment
+from smaga.synth.frames import body_uv, render_frame
+from smaga.synth.garment import make_garment
 from smaga.synth.sequences import SimSequence, plan_clips, simulate_sequence, summary
-
-# Prints at two scales each, so that motion shows in the pixels (every feature is >= 4 px at the default
-# resolution on the framed subject: docs/prepared_subject.md). The garment: checker squares of 1/12 of its length and
-# bands of 1/4 of it. The body, a printed suit in the rest pose's (x, z) plane: bands 7 cm tall, stripes 15 cm wide.
-GARMENT_TEXTURE = Layered(
-    Texture("checker", color_a=(0.80, 0.20, 0.15), color_b=(0.95, 0.85, 0.55), frequency=6.0),
-    Texture("stripes", color_a=(0.15, 0.10, 0.30), color_b=(1.0, 1.0, 1.0), frequency=2.0, angle_deg=90.0),
-    weight=0.3)
-BODY_TEXTURE = Layered(
-    Texture("stripes", color_a=(0.15, 0.20, 0.45), color_b=(0.75, 0.80, 0.90), frequency=7.0, angle_deg=90.0),
-    Texture("stripes", color_a=(0.90, 0.55, 0.20), color_b=(0.20, 0.20, 0.20), frequency=3.3),
-    weight=0.35)
-
-
-def body_uv(rest_vertices: np.ndarray) -> np.ndarray:
-    """[V, 2] texture coordinates of the body's print: the rest pose's (x, z) in metres (a planar projection,
-    so the print has no seam)."""
-    return np.asarray(rest_vertices, np.float64)[:, [0, 2]]
-
 
 def make_splits(seqs: list[SimSequence], offsets: list[int], n_views: int, stride: int, rest: int) -> dict[str, Split]:
     """Frame indices per split on the global timeline; test_view = every `stride`-th train frame, held-out cams.
@@ -61,14 +42,6 @@ def make_splits(seqs: list[SimSequence], offsets: list[int], n_views: int, strid
         "test_view": Split(held_out, test_view),
         "ood": Split(["cam00"], by_split["ood"]),
     }
-
-
-def render_frame(body: BodyModel, uv: np.ndarray, garment: Garment, body_v: np.ndarray, garment_v: np.ndarray,
-                 cam: Camera, ssaa: int) -> tuple[np.ndarray, np.ndarray]:
-    """One frame's image and mask; `uv` is `body_uv(body.rest_vertices)`, made once per subject."""
-    meshes = [Mesh(body_v, body.faces, uv=uv, material=1),
-              Mesh(garment_v, garment.faces, uv=garment.uv, material=0)]
-    return render_meshes(meshes, cam, materials=[GARMENT_TEXTURE, BODY_TEXTURE], ssaa=ssaa)
 
 
 def mask_height(mask: np.ndarray) -> float:
