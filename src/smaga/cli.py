@@ -17,8 +17,10 @@ The stage verbs live in smaga.stages; the tools below parse their own arguments:
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 
+from smaga.animate.config import AnimateConfig
 from smaga.config import compose, conf_dir, load_params, to_yaml, validate
 from smaga.errors import SmagaError
 from smaga.stages import STAGES, resolve, run_stage
@@ -49,8 +51,8 @@ def _hydra_stage(verb: str, args: list[str]) -> None:
     app()
 
 
-# `smaga animate`'s short keys: what a user types for the keys of the animate group
-ANIMATE_KEYS = ("motion", "methods", "camera", "ground_truth", "out", "ply", "y_up", "speed", "max_frames")
+# `smaga animate`'s short keys: every key of the animate group, typed without its `animate.` prefix
+ANIMATE_KEYS = tuple(f.name for f in dataclasses.fields(AnimateConfig))
 
 
 def animate_aliases(args: list[str]) -> list[str]:

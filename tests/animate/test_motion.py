@@ -90,4 +90,6 @@ def test_the_cli_short_keys():
 
     assert animate_aliases(["motion=spin", "method=lbs", "camera=orbit", "seed=1", "--params", "p.yaml"]) == [
         "animate.motion=spin", "animate.methods=[lbs]", "animate.camera=orbit", "seed=1", "--params", "p.yaml"]
+    assert animate_aliases(["rest_prefix=false", "y_up=true", "animate.crf=20"]) == [
+        "animate.rest_prefix=false", "animate.y_up=true", "animate.crf=20"]
     assert AnimateConfig(methods=["c0", "smad", "lbs", "a1"]).model_names() == ["smad_c0", "smad", "lbs", "a1"]

@@ -24,6 +24,7 @@ def test_a_retargeted_clip_survives_the_bvh_round_trip(body, tmp_path):
     write_bvh(tmp_path / "kick.bvh", motion, body)
     clip = load_bvh(tmp_path / "kick.bvh")
     assert clip.skeleton == "cmu" and clip.fps == pytest.approx(30.0) and len(clip.local_rot) == motion.num_frames
+    assert clip.fps == 30.0 and resample(retarget(clip, body), 30.0).num_frames == motion.num_frames  # no frame lost
     back = retarget(clip, body)
     assert back.joint_names == motion.joint_names
     # the same local rotations (6-decimal degrees in the file) and root path (6-decimal BVH units)

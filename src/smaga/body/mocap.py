@@ -219,5 +219,9 @@ def load_bvh(path: str | Path, unit: float = CMU_BVH_UNIT) -> SkeletonClip:
     local, _ = _to_z_up(rot=local)
     _, rest = _to_z_up(pos=rest)
     _, root_pos = _to_z_up(pos=root_pos)
+    # a Frame Time printed with few digits (0.0333333) is a whole frame rate a hair too slow, which would drop the
+    # last frame when resampled at that rate
+    fps = 1.0 / frame_time
+    fps = float(round(fps)) if round(fps) > 0 and abs(fps - round(fps)) <= 1e-4 * fps else float(fps)
     return SkeletonClip(path.stem, "cmu", names, np.asarray(parents, np.int64), rest, local, root_pos,
-                        np.arange(T) * frame_time, float(1.0 / frame_time), str(path))  # fmt: skip
+                        np.arange(T) / fps, fps, str(path))  # fmt: skip
