@@ -143,8 +143,9 @@ stages:
       - smad
       - render
     outs:
-      - ${paths.root}/models/${smad.method}/${subject.name}:
-          persist: true
+      # no `persist`: a killed run's resume state lies beside this folder, not in it
+      # (.<subject>.work-<fingerprint>/, smaga.io.outputs): DVC may delete the outputs before a rerun and run-cache them
+      - ${paths.root}/models/${smad.method}/${subject.name}
       - ${paths.root}/data/renders/${subject.name}/${smad.method}
 
   train_c0:
@@ -175,8 +176,8 @@ stages:
       - smad
       - render
     outs:
-      - ${paths.root}/models/smad_c0/${subject.name}:
-          persist: true
+      # no `persist` (see train_smad)
+      - ${paths.root}/models/smad_c0/${subject.name}
       - ${paths.root}/data/renders/${subject.name}/smad_c0
 
   train_lbs:
@@ -201,8 +202,8 @@ stages:
       - lbs
       - render
     outs:
-      - ${paths.root}/models/lbs/${subject.name}:
-          persist: true
+      # no `persist` (see train_smad)
+      - ${paths.root}/models/lbs/${subject.name}
       - ${paths.root}/data/renders/${subject.name}/lbs
 
   evaluate:

@@ -163,8 +163,9 @@ stages:
         - smad
         - render
       outs:
-        - ${paths.root}/models/${smad.method}/${key}:
-            persist: true
+        # no `persist`: a killed run's resume state lies beside this folder, not in it
+        # (.<subject>.work-<fingerprint>/, smaga.io.outputs): DVC may delete the outputs before a rerun and run-cache them
+        - ${paths.root}/models/${smad.method}/${key}
         - ${paths.root}/data/renders/${key}/${smad.method}
 
   train_c0:
@@ -197,8 +198,8 @@ stages:
         - smad
         - render
       outs:
-        - ${paths.root}/models/smad_c0/${key}:
-            persist: true
+        # no `persist` (see train_smad)
+        - ${paths.root}/models/smad_c0/${key}
         - ${paths.root}/data/renders/${key}/smad_c0
 
   train_lbs:
@@ -226,8 +227,8 @@ stages:
         - lbs
         - render
       outs:
-        - ${paths.root}/models/lbs/${key}:
-            persist: true
+        # no `persist` (see train_smad)
+        - ${paths.root}/models/lbs/${key}
         - ${paths.root}/data/renders/${key}/lbs
 
   # one stage per preset for every method of evaluate.methods (the main pipeline has one per method)

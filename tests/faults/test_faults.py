@@ -1,24 +1,37 @@
 """The fault suite: ordinary mistakes on the tiny ball subject, each a one-line error that names the file or key,
-with every previous output left byte for byte as it was (no partial output, no silent result)."""
+with every previous output left byte for byte as it was (no partial output, no silent result); a training stage
+killed with kill -9 at a random point, then rerun, ends as an uninterrupted run; a second run of a busy target is
+refused."""
 
 from __future__ import annotations
 
 import hashlib
 import json
+import os
+import random
 import shutil
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import pytest
 
-from smaga.config import ConfigError, compose
+from smaga.config import ConfigError, compose, to_yaml
 from smaga.errors import SmagaError
+from smaga.io.lock import exclusive, lock_path
+from smaga.io.outputs import CHECKPOINT, STATE, stage_outputs, work_dir
 from smaga.stages import run_stage
 from tests.helpers.spinning_ball import make_spinning_ball
 
 BASE = ["profile=tiny", "subject.name=ball", "threads=1"]
 STAGES = ("nerf4d", "distill", "graph", "train-smad", "train-smad smad=c0", "train-lbs", "evaluate", "report")
+
+
+SECONDS: dict[str, float] = {}  # each stage's time in `done`, which sizes the kill tests' delays
 
 
 @pytest.fixture(scope="module")
@@ -28,7 +41,9 @@ def done(tmp_path_factory) -> Path:
     make_spinning_ball(root)
     for entry in STAGES:
         verb, *group = entry.split()
+        start = time.perf_counter()
         run_stage(verb, compose([*BASE, f"paths.root={root}", *group]))
+        SECONDS.setdefault(verb, time.perf_counter() - start)
     return root
 
 
@@ -63,6 +78,18 @@ def _ply_colours_nan(path: Path) -> None:
     g = read_ply(path)
     g.sh_dc[0, 0] = np.nan
     write_ply(path, g)
+
+
+def _smad_state(model_dir: Path) -> Path:
+    """The checkpoint a train-smad killed mid-run would leave beside `model_dir` (its resume folder)."""
+    from smaga.graph import graph_path
+    from smaga.smad.stage import fingerprint
+
+    cfg = compose([*BASE, f"paths.root={model_dir.parents[2]}"])
+    key = fingerprint(cfg, [graph_path(cfg.paths, "ball"), cfg.paths.prepared("ball")])
+    path = work_dir(model_dir, key) / STATE / CHECKPOINT
+    path.parent.mkdir(parents=True)
+    return path
 
 
 P = "data/prepared/ball"
@@ -130,8 +157,8 @@ CASES = [
     ("graph-corrupt", "train-smad", [], ("data/graph/ball/graph.npz", lambda p: p.write_bytes(b"junk")), r"graph.npz"),
     ("nerf4d-checkpoint-corrupt", "distill", [], ("models/nerf4d/ball/checkpoint.pt", lambda p: p.write_bytes(b"junk")),
      r"checkpoint.pt"),
-    ("smad-checkpoint-corrupt", "train-smad", [], ("models/smad/ball/checkpoint.pt", lambda p: p.write_bytes(b"junk")),
-     r"checkpoint.pt"),
+    ("smad-checkpoint-corrupt", "train-smad", [], ("models/smad/ball", lambda p: _smad_state(p).write_bytes(b"junk")),
+     r"checkpoint.pt: unreadable checkpoint"),
     ("frames-csv-missing", "report", [], ("reports/metrics/ball/lbs.frames.csv", lambda p: p.unlink()), r"lbs.frames.csv"),
     ("ball-is-no-anny-rig", "template", [], (f"{P}/meta.json", lambda p: None), r"poses.npz: its 3 joints .* anny rig"),
 ]
@@ -218,3 +245,125 @@ def test_two_identical_runs_write_byte_identical_model_files(done, tmp_path, sta
         run_stage(stage, compose([*BASE, f"paths.root={root}"]))
         out.append([(root / f).read_bytes() for f in files])
     assert out[0] == out[1]
+
+
+def _cli(verb: str, root: Path, **kwargs) -> list[str]:
+    """A stage's command line on `root`, from a params file (what `dvc repro` runs)."""
+    params = root.parent / "params.yaml"
+    params.write_text(to_yaml(compose([*BASE, f"paths.root={root}"])))
+    return [sys.executable, "-m", "smaga.cli", verb, "--params", str(params)]
+
+
+# (verb, its outputs (the model folder first), whether it resumes, the timing fields of its JSON files)
+OUTPUTS = [
+    ("nerf4d", ["models/nerf4d/ball"], False, {"metrics.json": ["seconds"]}),
+    ("train-smad", ["models/smad/ball", "data/renders/ball/smad"], True,
+     {"summary.json": ["train_seconds", "total_seconds", "peak_rss_mb"]}),
+    # resumed_from_checkpoint: how the run got there, which a kill changes by design
+    ("train-lbs", ["models/lbs/ball", "data/renders/ball/lbs"], True,
+     {"summary.json": ["train_seconds", "render_seconds", "resumed_from_checkpoint"]}),
+]
+
+
+def _contents(root: Path, outs: list[str], timing: dict[str, list[str]]) -> dict[str, object]:
+    """Every file of the outputs: its sha256, or for a JSON file with timings its fields less those."""
+    got: dict[str, object] = {}
+    for p in sorted(p for out in outs for p in (root / out).rglob("*") if p.is_file()):
+        if p.name in timing:
+            doc = json.loads(p.read_text())
+            got[str(p.relative_to(root))] = {k: v for k, v in doc.items() if k not in timing[p.name]}
+        else:
+            got[str(p.relative_to(root))] = hashlib.sha256(p.read_bytes()).hexdigest()
+    return got
+
+
+def _leftovers(root: Path, outs: list[str]) -> list[str]:
+    """Locks, journals, staged, set-aside or resume folders and temporary files beside or inside the outputs."""
+    hidden = [p for out in outs for p in (root / out).parent.iterdir() if p.name.startswith(".")]
+    return sorted(str(p.relative_to(root)) for p in hidden + list(root.rglob("*.tmp-*")))
+
+
+def _wait_for(found: Callable[[], bool], proc: subprocess.Popen) -> None:
+    deadline = time.monotonic() + 120
+    while not found() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.005)
+
+
+def _killed_run(done: Path, root: Path, verb: str, outs: list[str], resumes: bool, delay: float) -> bool:
+    """Copy `done` to `root` with old outputs unlike the new ones, start `verb` on it and SIGKILL it `delay`
+    seconds after it began (a resuming stage: after its first checkpoint). False when it ended first."""
+    shutil.copytree(done, root)
+    for out in outs:
+        shutil.rmtree(root / out)
+        (root / out).mkdir()
+        (root / out / "old.txt").write_text("old")
+    model = root / outs[0]
+    proc = subprocess.Popen(_cli(verb, root), cwd=root.parent, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    _wait_for(lock_path(model).exists, proc)
+    if resumes:  # so that the rerun resumes
+        _wait_for(lambda: any(model.parent.glob(f".{model.name}.work-*/{STATE}/{CHECKPOINT}")), proc)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGKILL)
+    return proc.wait() == -signal.SIGKILL
+
+
+@pytest.mark.parametrize("verb, outs, resumes, timing", OUTPUTS, ids=[o[0] for o in OUTPUTS])
+def test_kill_9_at_a_random_point_then_a_rerun_equals_an_uninterrupted_run(done, tmp_path, verb, outs, resumes,
+                                                                          timing):
+    delay = random.Random(verb).uniform(0.05, 0.4 if resumes else 0.8) * SECONDS[verb]  # seeded
+    for attempt in range(4):  # sooner each time the stage ended before its kill (a machine faster than `done`'s)
+        root = tmp_path / f"root{attempt}"
+        if _killed_run(done, root, verb, outs, resumes, delay / 4**attempt):
+            break
+    else:
+        pytest.fail(f"{verb} ended before every kill")
+    model = root / outs[0]
+    with stage_outputs(verb, model, *[root / o for o in outs[1:]]):  # what the rerun first does
+        olds = [(root / out / "old.txt").is_file() for out in outs]
+    assert all(olds) or not any(olds), olds  # all old or all new
+    run_stage(verb, compose([*BASE, f"paths.root={root}"]))
+    assert _contents(root, outs, timing) == _contents(done, outs, timing)
+    assert _leftovers(root, outs) == []
+
+
+@pytest.mark.parametrize("verb, outs, resumes, timing", OUTPUTS, ids=[o[0] for o in OUTPUTS])
+def test_a_run_on_a_busy_target_is_refused_in_one_line_naming_the_holder(done, tmp_path, verb, outs, resumes, timing):
+    root = _copy(done, tmp_path)
+    before = _digests(root)
+    with exclusive(root / outs[0], verb):  # as a run of the stage holds it
+        with pytest.raises(SmagaError) as err:
+            run_stage(verb, compose([*BASE, f"paths.root={root}"]))
+    msg = str(err.value)
+    assert "\n" not in msg and str(root / outs[0]) in msg and f"pid {os.getpid()}" in msg, msg
+    assert _digests(root) == before
+
+
+def test_a_running_stage_refuses_a_second_one_and_its_kill_frees_the_target(done, tmp_path):
+    root = _copy(done, tmp_path)
+    first = subprocess.Popen(_cli("train-smad", root), cwd=tmp_path, stdout=subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL)
+    try:
+        _wait_for(lock_path(root / "models/smad/ball").exists, first)
+        first.send_signal(signal.SIGSTOP)  # held mid-run, lock and all
+        second = subprocess.run(_cli("train-smad", root), cwd=tmp_path, capture_output=True, text=True, timeout=120)
+    finally:
+        first.send_signal(signal.SIGKILL)
+        first.wait()
+    lines = second.stderr.strip().splitlines()
+    assert second.returncode == 2 and len(lines) == 1, second.stderr[-2000:]
+    assert str(root / "models/smad/ball") in lines[0] and f"pid {first.pid}" in lines[0], lines[0]
+    with stage_outputs("train-smad", root / "models/smad/ball", root / "data/renders/ball/smad"):
+        pass  # the kernel dropped the killed run's lock
+
+
+@pytest.mark.parametrize("verb, outs, resumes, timing", OUTPUTS[1:], ids=[o[0] for o in OUTPUTS[1:]])
+def test_a_failure_in_the_render_phase_leaves_every_previous_output(done, tmp_path, verb, outs, resumes, timing):
+    root = _copy(done, tmp_path)  # test_view names a camera cameras.json lacks: seen only once training is over
+    _json_edit(root / P / "splits.json", lambda d: d["test_view"].__setitem__("cameras", ["cam09"]))
+    before = {out: _digests(root / out) for out in outs}
+    with pytest.raises(SmagaError, match=r"cameras.json: camera 'cam09'") as err:
+        run_stage(verb, compose([*BASE, f"paths.root={root}"]))
+    assert "\n" not in str(err.value).strip()
+    assert {out: _digests(root / out) for out in outs} == before
+    work = [p for p in _leftovers(root, outs) if ".work-" in p]  # kept: a rerun on these inputs renders at once
+    assert len(work) == 1 and _leftovers(root, outs) == work  # and nothing else is left

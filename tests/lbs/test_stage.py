@@ -15,8 +15,10 @@ from smaga.stages import run_stage
 from smaga.config import compose
 from smaga.errors import SmagaError
 from smaga.io.images import read_image
+from smaga.io.outputs import CHECKPOINT, STATE, work_dir
 from smaga.io.subject import PreparedSubject
 from smaga.lbs import train as lbs_train
+from smaga.lbs.stage import fingerprint
 from smaga.template.body import BodyTemplate, save_template, template_file
 from tests.helpers.templates import write_root_bound_template
 
@@ -57,30 +59,44 @@ def test_loss_falls_and_renders_have_the_contract_shapes(trained: Path):
     assert (trained / "models" / "lbs" / "ball" / "dvclive" / "metrics.json").is_file()
 
 
-def test_resume_from_checkpoint_equals_uninterrupted_run(trained: Path, ball_subject: Path, tmp_path: Path,
-                                                         monkeypatch):  # fmt: skip
-    root = make_ball_root(ball_subject, tmp_path)
+def _interrupt_at(monkeypatch, iteration: int) -> None:
+    """Make train-lbs stop (as a Ctrl-C would) when it reaches `iteration`."""
     real_step = lbs_train.train_step
 
     def interrupted(model, opt, data, state, cfg, rcfg):
-        if state.iteration == 30:  # past the checkpoint at 20 (and densify steps at 20 and 30)
+        if state.iteration == iteration:
             raise KeyboardInterrupt
         return real_step(model, opt, data, state, cfg, rcfg)
 
     monkeypatch.setattr(lbs_train, "train_step", interrupted)
+
+
+def _work(root: Path) -> list[Path]:
+    return sorted((root / "models" / "lbs").glob(".ball.work-*"))
+
+
+def test_resume_from_checkpoint_equals_uninterrupted_run(trained: Path, ball_subject: Path, tmp_path: Path,
+                                                         monkeypatch):  # fmt: skip
+    root = make_ball_root(ball_subject, tmp_path)
+    _interrupt_at(monkeypatch, 30)  # past the checkpoint at 20 (and densify steps at 20 and 30)
     with pytest.raises(KeyboardInterrupt):
         run_stage("train-lbs", _cfg(root))
-    monkeypatch.setattr(lbs_train, "train_step", real_step)
-    ck = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=True)
-    assert ck["iteration"] == 20
+    monkeypatch.undo()
+    assert not (root / "models" / "lbs" / "ball").exists()  # the resume state is no output
+    (work,) = _work(root)
+    assert torch.load(work / STATE / CHECKPOINT, weights_only=True)["iteration"] == 20
     run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
     summary = json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())
-    assert summary["resumed_from_checkpoint"]
+    assert summary["resumed_from_checkpoint"] and _work(root) == []
     a = torch.load(trained / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=True)["model"]
     b = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=True)["model"]
     assert a.keys() == b.keys()
     for key in a:
         torch.testing.assert_close(a[key], b[key], rtol=0, atol=0, msg=key)
+    ck = "models/lbs/ball/checkpoint.pt"  # byte for byte: what `dvc repro` caches does not depend on a kill
+    assert (root / ck).read_bytes() == (trained / ck).read_bytes()
+    log = "dvclive/plots/metrics/train/l1_mean.tsv"  # the log of the killed run's iterations past 20 is not repeated
+    assert (root / "models/lbs/ball" / log).read_bytes() == (trained / "models/lbs/ball" / log).read_bytes()
 
 
 def test_a_missing_or_faceless_template_is_reported(ball_subject: Path, tmp_path: Path):
@@ -101,15 +117,20 @@ def test_bad_config_value_is_reported(tmp_path: Path):
         run_stage("train-lbs", _cfg(tmp_path, "lbs.skinning.mode=nearst"))
 
 
-def test_a_finished_checkpoint_is_not_resumed_on_changed_frames(trained: Path, tmp_path: Path):
+def test_an_interrupted_runs_state_is_not_resumed_once_the_frames_change(trained: Path, tmp_path: Path,
+                                                                         monkeypatch):  # fmt: skip
     root = tmp_path / "ws"
     shutil.copytree(trained, root, symlinks=True)
-    run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
-    assert json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())["resumed_from_checkpoint"]
+    _interrupt_at(monkeypatch, 30)
+    with pytest.raises(KeyboardInterrupt):
+        run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
+    monkeypatch.undo()
+    (stale,) = _work(root)
     frame = next((root / "data" / "prepared" / "ball" / "frames" / "cam00").iterdir())
     frame.write_bytes(next(p for p in frame.parent.iterdir() if p != frame).read_bytes())  # other pixels
     run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
     assert not json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())["resumed_from_checkpoint"]
+    assert not stale.exists() and _work(root) == []
 
 
 def test_a_crafted_checkpoint_stops_train_lbs_without_running_its_code(trained: Path, tmp_path: Path):
@@ -121,8 +142,11 @@ def test_a_crafted_checkpoint_stops_train_lbs_without_running_its_code(trained: 
     model_dir = root / "models" / "lbs" / "ball"
     summary = (model_dir / "summary.json").read_bytes()
     marker = tmp_path / "ran.marker"
-    write_crafted_checkpoint(model_dir / "checkpoint.pt", marker)
+    cfg = _cfg(root, "lbs.render_splits=[train]")
+    key = fingerprint(cfg, cfg.paths.prepared("ball"), template_file(cfg.paths.template("ball")))
+    (work_dir(model_dir, key) / STATE).mkdir(parents=True)
+    write_crafted_checkpoint(work_dir(model_dir, key) / STATE / CHECKPOINT, marker)  # what a killed run left
     with pytest.raises(SmagaError, match=r"checkpoint\.pt: unreadable checkpoint \(UnpicklingError") as err:
-        run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
+        run_stage("train-lbs", cfg)
     assert "\n" not in str(err.value) and not marker.exists()
     assert (model_dir / "summary.json").read_bytes() == summary

@@ -1,8 +1,9 @@
 """Content digests of a training stage's inputs, for its resume check.
 
-A train stage keeps its checkpoint across runs (`persist: true` in dvc.yaml, so an interrupted `dvc repro` picks
-up where it stopped). A checkpoint may be resumed only when it was trained on the very same inputs: keying it on
-settings and the subject's name alone would let a finished model survive a change of the frames.
+A train stage keeps an interrupted run's checkpoint in a resume folder beside its outputs, named by this key
+(smaga.io.outputs), so a rerun, `dvc repro` included, picks up where it stopped. A checkpoint may be resumed only
+when it was trained on the very same inputs: keying it on settings and the subject's name alone would let a
+stale checkpoint survive a change of the frames.
 """
 
 from __future__ import annotations

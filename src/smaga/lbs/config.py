@@ -86,7 +86,7 @@ class LbsConfig:
 
     # index into the train split's frames of the canonical frame (its world space is the canonical space)
     canonical_frame: int = 0
-    resume: bool = True  # continue from <models>/checkpoint.pt when it exists and matches the config
+    resume: bool = True  # continue an interrupted run from its checkpoint (models/lbs/.<subject>.work-<key>/)
     render_splits: list[str] = field(default_factory=lambda: ["train", "test_pose", "test_view", "ood"])
     gaussians: GaussiansConfig = field(default_factory=GaussiansConfig)
     skinning: SkinningConfig = field(default_factory=SkinningConfig)

@@ -2,8 +2,10 @@
 
 Reads  <root>/data/prepared/<subject>/ (frames, cameras, poses.npz, splits.json; never gt/)
        <root>/data/template/<subject>/template.npz (the body template of `smaga template`)
-Writes <root>/models/lbs/<subject>/     checkpoint.pt (resume), dvclive/ (training log), summary.json
+Writes <root>/models/lbs/<subject>/     checkpoint.pt (the final one), dvclive/ (training log), summary.json
        <root>/data/renders/<subject>/lbs/<split>/...   renders and centres.npy for `evaluate`
+both published in one step after training and rendering (smaga.io.outputs); the resume state of an unfinished
+run (checkpoint and log) lives in <root>/models/lbs/.<subject>.work-<fingerprint>/.
 """
 
 from __future__ import annotations
@@ -20,18 +22,19 @@ import torch
 from omegaconf import OmegaConf
 
 from smaga.config import SmagaConfig
-from smaga.io.atomic import atomic_dir, write_text
 from smaga.io.digest import content_digest
+from smaga.io.outputs import CHECKPOINT, STATE, StageOutputs, restore_log, stage_outputs
 from smaga.io.subject import PreparedSubject, present_splits
 from smaga.template import template_file
 from smaga.lbs import densify
-from smaga.lbs.data import canonical_frame, train_views
+from smaga.lbs.data import TrainViews, canonical_frame, train_views
 from smaga.lbs.model import LbsAvatar
 from smaga.lbs.renders import render_split
 from smaga.lbs.template import load_template
-from smaga.lbs.train import CHECKPOINT, FingerprintMismatch, TrainState, build_optimizer, load_checkpoint, train
+from smaga.lbs.train import FingerprintMismatch, TrainState, build_optimizer, load_checkpoint, train
 
 METHOD = "lbs"
+LOG = "dvclive"  # the training log's folder, in the resume folder while training and in the model folder after
 
 
 def fingerprint(cfg: SmagaConfig, subject_root: Path, template: Path) -> str:
@@ -51,6 +54,13 @@ def fingerprint(cfg: SmagaConfig, subject_root: Path, template: Path) -> str:
 
 def run(cfg: SmagaConfig) -> None:
     cfg.lbs.check()
+    name = cfg.subject.name
+    with stage_outputs("train-lbs", cfg.paths.models(METHOD, name), cfg.paths.renders(METHOD, name)) as outs:
+        _train_and_render(cfg, outs)
+
+
+def _train_and_render(cfg: SmagaConfig, outs: StageOutputs) -> None:
+    """Train from the run's resume folder, then write every output into staged folders published together."""
     device = torch.device(cfg.device)
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
     canonical = canonical_frame(subject, cfg.lbs.canonical_frame)
@@ -62,46 +72,54 @@ def run(cfg: SmagaConfig) -> None:
     rendered, absent = present_splits(subject, cfg.lbs.render_splits, "lbs.render_splits")
     rcfg = cfg.render
 
-    out_dir = cfg.paths.models("lbs", cfg.subject.name)
-    out_dir.mkdir(parents=True, exist_ok=True)
     fp = fingerprint(cfg, subject.root, template_path)
-    state, opt, resumed = _start(cfg, model, out_dir, fp)
-    from dvclive import Live
-
+    work = outs.work(fp)
     start = time.perf_counter()
-    with Live(dir=str(out_dir / "dvclive"), dvcyaml=False, save_dvc_exp=False, resume=resumed) as live:
-        state = train(model, data, cfg.lbs, out_dir, state, opt, live, rcfg, fp)
+    state, resumed = _train(cfg, model, data, work, fp)
     train_s = time.perf_counter() - start
 
     model.eval()
     start = time.perf_counter()
     scores = {}
-    with atomic_dir(cfg.paths.renders(METHOD, cfg.subject.name)) as tmp:
+    with outs.publish() as (model_dir, renders):
         for name in rendered:
-            (tmp / name).mkdir()
-            scores[name] = render_split(model, subject, name, canonical, tmp / name, rcfg, device)
-    summary = {
-        "method": METHOD, "subject": cfg.subject.name, "iterations": state.iteration,
-        "gaussians": model.n_gaussians, "resumed_from_checkpoint": resumed, "train_seconds": train_s,
-        "render_seconds": time.perf_counter() - start, "l1_history": state.history,
-        "psnr_lbs_internal": {k: v["psnr"] for k, v in scores.items()}, "splits_absent": absent,
-    }  # fmt: skip
-    write_text(out_dir / "summary.json", json.dumps(summary, indent=1))
+            (renders / name).mkdir()
+            scores[name] = render_split(model, subject, name, canonical, renders / name, rcfg, device)
+        shutil.copyfile(work / STATE / CHECKPOINT, model_dir / CHECKPOINT)
+        shutil.copytree(work / LOG, model_dir / LOG)
+        summary = {
+            "method": METHOD, "subject": cfg.subject.name, "iterations": state.iteration,
+            "gaussians": model.n_gaussians, "resumed_from_checkpoint": resumed, "train_seconds": train_s,
+            "render_seconds": time.perf_counter() - start, "l1_history": state.history,
+            "psnr_lbs_internal": {k: v["psnr"] for k, v in scores.items()}, "splits_absent": absent,
+        }  # fmt: skip
+        (model_dir / "summary.json").write_text(json.dumps(summary, indent=1))
     for name, s in scores.items():
         print(f"train-lbs: {name}: PSNR {s['psnr']:.2f} dB over {s['images']} images", file=sys.stderr)
 
 
-def _start(cfg: SmagaConfig, model: LbsAvatar, out_dir, fp: str) -> tuple[TrainState, torch.optim.Adam, bool]:
-    """Resume from a matching checkpoint, or start fresh (clearing a stale log)."""
-    path = out_dir / CHECKPOINT
+def _train(cfg: SmagaConfig, model: LbsAvatar, data: TrainViews, work: Path, fp: str) -> tuple[TrainState, bool]:
+    """Train from the run's resume state in `work` (or from scratch), logging into it; returns whether it resumed."""
+    from dvclive import Live
+
+    state, opt, resumed = _start(cfg, model, work, fp)
+    with Live(dir=str(work / LOG), dvcyaml=False, save_dvc_exp=False, resume=resumed) as live:
+        state = train(model, data, cfg.lbs, work, state, opt, live, cfg.render, fp)
+    return state, resumed
+
+
+def _start(cfg: SmagaConfig, model: LbsAvatar, work: Path, fp: str) -> tuple[TrainState, torch.optim.Adam, bool]:
+    """Resume from the run's saved state (its log put back as of that checkpoint), or start fresh."""
+    path = work / STATE / CHECKPOINT
     if cfg.lbs.resume and path.is_file():
         try:
             state, opt = load_checkpoint(path, model, cfg.lbs, fp)
             print(f"train-lbs: resuming from {path} at iteration {state.iteration}", file=sys.stderr)
+            restore_log(work, work / LOG)
             return state, opt, True
         except FingerprintMismatch:
             print(f"train-lbs: {path} is from another config; starting over", file=sys.stderr)
-    shutil.rmtree(out_dir / "dvclive", ignore_errors=True)
+    shutil.rmtree(work / LOG, ignore_errors=True)
     gen = torch.Generator().manual_seed(cfg.seed)
     state = TrainState(0, gen, densify.initial_state(model.n_gaussians, model.means.device))
     return state, build_optimizer(model, cfg.lbs), False

@@ -17,14 +17,12 @@ import torch
 from tqdm import tqdm
 
 from smaga.errors import SmagaError
-from smaga.io.atomic import atomic_file
+from smaga.io.outputs import save_state, save_torch
 from smaga.lbs import densify
 from smaga.lbs.config import LbsConfig
 from smaga.lbs.data import TrainViews
 from smaga.lbs.model import GAUSSIAN_PARAMS, LbsAvatar
 from smaga.render import RenderConfig, render
-
-CHECKPOINT = "checkpoint.pt"
 
 
 class FingerprintMismatch(SmagaError):
@@ -104,9 +102,10 @@ def _densify_now(cfg: LbsConfig, iteration: int) -> bool:
     return d.enabled and d.start * n <= iteration < d.stop * n and iteration > 0 and iteration % d.every == 0
 
 
-def train(model: LbsAvatar, data: TrainViews, cfg: LbsConfig, out_dir: Path, state: TrainState,
+def train(model: LbsAvatar, data: TrainViews, cfg: LbsConfig, work: Path, state: TrainState,
           opt: torch.optim.Adam, live: Any, rcfg: RenderConfig, fingerprint: str) -> TrainState:  # fmt: skip
-    """Run iterations state.iteration .. cfg.train.iterations, logging and checkpointing along the way."""
+    """Run iterations state.iteration .. cfg.train.iterations, logging and saving the resume state (checkpoint
+    and log, smaga.io.outputs) into the folder `work` along the way."""
     t = cfg.train
     window: list[float] = []
     bar = tqdm(range(state.iteration, t.iterations), initial=state.iteration, total=t.iterations,
@@ -128,7 +127,7 @@ def train(model: LbsAvatar, data: TrainViews, cfg: LbsConfig, out_dir: Path, sta
             bar.set_postfix(l1=f"{state.history[-1]:.4f}", n=model.n_gaussians)
             window = []
         if state.iteration % t.checkpoint_every == 0 or state.iteration == t.iterations:
-            save_checkpoint(out_dir / CHECKPOINT, model, opt, state, fingerprint)
+            save_state(work, lambda path: save_checkpoint(path, model, opt, state, fingerprint), Path(live.dir))
     return state
 
 
@@ -142,10 +141,7 @@ def save_checkpoint(path: Path, model: LbsAvatar, opt: torch.optim.Adam, state: 
         "densify_state": state.densify_state,
         "history": state.history,
     }
-    # a file object: torch names the zip's inner folder "archive", not after the temporary file (its name
-    # holds the PID), so the bytes repeat run to run and `dvc repro` reproduces them
-    with atomic_file(path) as tmp, open(tmp, "wb") as f:
-        torch.save(doc, f)
+    save_torch(path, doc)  # the bytes repeat run to run, resumed or not, so `dvc repro` reproduces them
 
 
 def load_checkpoint(path: Path, model: LbsAvatar, cfg: LbsConfig, fingerprint: str) -> tuple[TrainState, torch.optim.Adam]:

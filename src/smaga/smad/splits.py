@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from smaga.io.atomic import atomic_dir
+from smaga.errors import SmagaError
 from smaga.io.images import write_image
 from smaga.io.subject import SPLITS, PreparedSubject
 from smaga.smad.data import camera_tensors, clip_of
@@ -26,29 +26,33 @@ from smaga.smad.simulator import Smad
 
 @torch.no_grad()
 def render_splits(sim: Smad, subject: PreparedSubject, dest: Path, render_cfg: Any, device: str) -> dict[str, int]:
-    """Write every split's renders and centres into `dest` (atomically). Returns frames written per split."""
+    """Write every split's renders and centres into the empty folder `dest` (staged by the caller, which
+    publishes it). Returns frames written per split."""
     cams = subject.cameras()
     splits = subject.splits()
     counts = {}
-    with atomic_dir(dest) as tmp:
-        for name in SPLITS:
-            if name not in splits:
-                continue
-            split = splits[name]
-            centres = []
-            for seq in split.sequences:
-                clip = clip_of(subject, seq, device)
-                frames = rollout_sequence(sim, clip.drv)
-                picked = [frames[t - clip.first] for t in clip.outputs]
-                vm, K, w, h = camera_tensors(cams, split.cameras, clip.outputs, device)
-                images = render_frames(picked, vm, K, w, h, render_cfg).clamp(0, 1).cpu().numpy()
-                for k, t in enumerate(clip.outputs):
-                    for c, cam in enumerate(split.cameras):
-                        folder = tmp / name / cam
-                        folder.mkdir(parents=True, exist_ok=True)
-                        write_image(folder / f"{t:05d}.png", images[k, c])
-                centres += [g.means.cpu().numpy() for g in picked]
-            (tmp / name).mkdir(parents=True, exist_ok=True)
-            np.save(tmp / name / "centres.npy", np.stack(centres).astype(np.float32))
-            counts[name] = len(centres)
+    for name in SPLITS:
+        if name not in splits:
+            continue
+        split = splits[name]
+        missing = [c for c in split.cameras if c not in cams]
+        if missing:
+            raise SmagaError(f"{subject.root / 'cameras.json'}: camera '{missing[0]}' (split {name} of splits.json) "
+                             "is missing")
+        centres = []
+        for seq in split.sequences:
+            clip = clip_of(subject, seq, device)
+            frames = rollout_sequence(sim, clip.drv)
+            picked = [frames[t - clip.first] for t in clip.outputs]
+            vm, K, w, h = camera_tensors(cams, split.cameras, clip.outputs, device)
+            images = render_frames(picked, vm, K, w, h, render_cfg).clamp(0, 1).cpu().numpy()
+            for k, t in enumerate(clip.outputs):
+                for c, cam in enumerate(split.cameras):
+                    folder = dest / name / cam
+                    folder.mkdir(parents=True, exist_ok=True)
+                    write_image(folder / f"{t:05d}.png", images[k, c])
+            centres += [g.means.cpu().numpy() for g in picked]
+        (dest / name).mkdir(parents=True, exist_ok=True)
+        np.save(dest / name / "centres.npy", np.stack(centres).astype(np.float32))
+        counts[name] = len(centres)
     return counts

@@ -3,6 +3,8 @@
 Reads  <root>/data/prepared/<subject>/ and <root>/data/graph/<subject>/graph.npz
 Writes <root>/models/<method>/<subject>/{model.pt, checkpoint.pt, summary.json, live/}
        <root>/data/renders/<subject>/<method>/<split>/...   (smaga.smad.splits)
+both published in one step after training and rendering (smaga.io.outputs); the resume state of an unfinished
+run lives in <root>/models/<method>/.<subject>.work-<fingerprint>/.
 """
 
 from __future__ import annotations
@@ -10,16 +12,17 @@ from __future__ import annotations
 import hashlib
 import json
 import resource
+import shutil
 import time
 from pathlib import Path
+
 import numpy as np
-import torch
 from omegaconf import OmegaConf
 
 from smaga.config import SmagaConfig
 from smaga.graph import graph_path, load_graph
-from smaga.io.atomic import atomic_file, write_text
 from smaga.io.digest import content_digest
+from smaga.io.outputs import CHECKPOINT, STATE, StageOutputs, save_torch, stage_outputs
 from smaga.io.subject import PreparedSubject
 from smaga.smad.data import build_model
 from smaga.smad.simulator import Smad
@@ -37,36 +40,44 @@ def fingerprint(cfg: SmagaConfig, inputs: list[Path]) -> str:
 
 
 def save_model(path: Path, sim: Smad, cfg: SmagaConfig) -> None:
-    # a file object: torch names the zip's inner folder "archive", not after the temporary file (its name
-    # holds the PID), so the bytes repeat run to run and `dvc repro` reproduces them
-    with atomic_file(path) as tmp, open(tmp, "wb") as f:
-        torch.save({"model": sim.state_dict(), "stats": sim.stats.as_dict(),
-                    "smad": OmegaConf.to_container(OmegaConf.structured(cfg.smad))}, f)
+    # the bytes repeat run to run, resumed or not, so `dvc repro` reproduces them
+    save_torch(path, {"model": sim.state_dict(), "stats": sim.stats.as_dict(),
+                      "smad": OmegaConf.to_container(OmegaConf.structured(cfg.smad))})
 
 
 def run(cfg: SmagaConfig) -> None:
-    start = time.perf_counter()
     cfg.smad.check()  # again: a config built in code (dataclasses.replace, the tests) skips validate
+    method, name = cfg.smad.method, cfg.subject.name
+    with stage_outputs("train-smad", cfg.paths.models(method, name), cfg.paths.renders(method, name)) as outs:
+        _train_and_render(cfg, outs)
+
+
+def _train_and_render(cfg: SmagaConfig, outs: StageOutputs) -> None:
+    """Train from the run's resume folder, then write every output into staged folders published together."""
+    start = time.perf_counter()
     name, device = cfg.subject.name, cfg.device
     subject = PreparedSubject(cfg.paths.prepared(name))
     gpath = graph_path(cfg.paths, name)
     graph = load_graph(gpath)
     clips = train_clips(subject, device)
     sim = build_model(cfg.smad, graph, subject, [c.clip for c in clips], cfg.seed, device)
-    model_dir = cfg.paths.models(cfg.smad.method, name)
-    model_dir.mkdir(parents=True, exist_ok=True)
     fp = fingerprint(cfg, [gpath, subject.root])
+    work = outs.work(fp)
     trainer = Trainer(cfg.smad, sim, clips, cfg.seed, cfg.render, fp)
-    history = fit(trainer, model_dir / "checkpoint.pt", model_dir / "live")
-    save_model(model_dir / "model.pt", sim, cfg)
+    fit(trainer, work, work / "live")
     train_s = time.perf_counter() - start
-    counts = render_splits(sim, subject, cfg.paths.renders(cfg.smad.method, name), cfg.render, device)
-    tail = history[-50:]
-    summary = {
-        "iterations": trainer.iteration, "warmup_iterations": trainer.warmup, "nodes": sim.n_nodes, "edges": int(len(graph.senders)),
-        "train_seconds": round(train_s, 1), "total_seconds": round(time.perf_counter() - start, 1),
-        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
-        "rendered_frames": counts,
-        "final_losses": {k: float(np.mean([h[k] for h in tail if k in h])) for k in (tail[-1] if tail else {})},
-    }
-    write_text(model_dir / "summary.json", json.dumps(summary, indent=1))
+    with outs.publish() as (model_dir, renders):
+        save_model(model_dir / "model.pt", sim, cfg)
+        shutil.copyfile(work / STATE / CHECKPOINT, model_dir / CHECKPOINT)
+        shutil.copytree(work / "live", model_dir / "live")
+        counts = render_splits(sim, subject, renders, cfg.render, device)
+        tail = trainer.recent  # in the checkpoint: a resumed run averages what the uninterrupted one would
+        summary = {
+            "iterations": trainer.iteration, "warmup_iterations": trainer.warmup, "nodes": sim.n_nodes,
+            "edges": int(len(graph.senders)),
+            "train_seconds": round(train_s, 1), "total_seconds": round(time.perf_counter() - start, 1),
+            "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+            "rendered_frames": counts,
+            "final_losses": {k: float(np.mean([h[k] for h in tail if k in h])) for k in (tail[-1] if tail else {})},
+        }
+        (model_dir / "summary.json").write_text(json.dumps(summary, indent=1))

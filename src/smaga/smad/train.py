@@ -4,6 +4,7 @@ the training clips, each clip carrying its own detached rollout state from windo
 from __future__ import annotations
 
 import math
+import shutil
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -13,7 +14,7 @@ from torch import Tensor
 
 from smaga.errors import SmagaError
 from smaga.runtime import stop_unless_finite
-from smaga.io.atomic import atomic_file
+from smaga.io.outputs import CHECKPOINT, STATE, restore_log, save_state, save_torch
 from smaga.io.subject import PreparedSubject
 from smaga.smad.config import SmadConfig
 from smaga.smad.data import Clip, camera_tensors, clip_of, load_targets
@@ -23,6 +24,8 @@ from smaga.smad.render_nodes import render_frames
 from smaga.smad.rollout import rollout
 from smaga.smad.simulator import Smad, State
 from smaga.smad.trajectories import FreeTrajectories, trajectory_loss
+
+RECENT = 50  # iterations the summary's final losses average over
 
 
 @dataclass
@@ -106,6 +109,7 @@ class Trainer:
         self.gen = torch.Generator().manual_seed(seed + 1)
         self.cursors: list[State] = [sim.initial_state(0) for _ in clips]
         self.iteration = 0
+        self.recent: list[dict[str, float]] = []  # the last RECENT iterations' losses, for the summary
 
     def _noise(self) -> Tensor:
         std = self.cfg.train.noise_std * self.sim.stats.vel_std
@@ -169,6 +173,7 @@ class Trainer:
         self.iteration += 1
         out = {name: float(v.detach()) for name, v in losses.items()}
         out.update(grad_norm=float(gnorm), window=float(n))
+        self.recent = (self.recent + [out])[-RECENT:]
         return out
 
     def state_dict(self) -> dict[str, Any]:
@@ -177,6 +182,7 @@ class Trainer:
             "trajectories": None if self.traj is None else self.traj.state_dict(),
             "optim": self.optim.state_dict(), "sched": self.sched.state_dict(), "gen": self.gen.get_state(),
             "cursors": [{"r": c.r, "u": c.u, "hist": c.hist, "frame": c.frame} for c in self.cursors],
+            "recent": self.recent,
         }
 
     def load_state_dict(self, sd: dict[str, Any], source: Path) -> None:
@@ -190,12 +196,10 @@ class Trainer:
         self.gen.set_state(sd["gen"])
         self.cursors = [State(c["r"], c["u"], c["hist"], int(c["frame"])) for c in sd["cursors"]]
         self.iteration = int(sd["iteration"])
+        self.recent = [dict(h) for h in sd["recent"]]
 
     def save(self, path: Path) -> None:
-        # a file object: torch names the zip's inner folder "archive", not after the temporary file (its name
-        # holds the PID), so the bytes repeat run to run and `dvc repro` reproduces them
-        with atomic_file(path) as tmp, open(tmp, "wb") as f:
-            torch.save(self.state_dict(), f)
+        save_torch(path, self.state_dict())  # the bytes repeat run to run, resumed or not
 
     def try_resume(self, path: Path) -> bool:
         """Load `path` if it is a checkpoint of this very run; a stale one (other config/input) is ignored, an
@@ -215,19 +219,24 @@ class Trainer:
         return True
 
 
-def fit(trainer: Trainer, checkpoint: Path, live_dir: Path | None, stop_after: int | None = None,
+def fit(trainer: Trainer, work: Path, live_dir: Path | None, stop_after: int | None = None,
         progress: bool = True) -> list[dict[str, float]]:
     """Train to `cfg.train.iterations` (or stop after `stop_after` more, as an interruption would), resuming from
-    `checkpoint` when it belongs to this run. Logs to DVCLive in `live_dir` (None: no log). Returns the history."""
+    the state saved in the folder `work` when it belongs to this run. Logs to DVCLive in `live_dir` (None: no
+    log), saved with each checkpoint. Returns this call's history."""
     from tqdm import tqdm
 
     t = trainer.cfg.train
-    trainer.try_resume(checkpoint)
+    resumed = trainer.try_resume(work / STATE / CHECKPOINT)
     live = None
     if live_dir is not None:
         from dvclive import Live
 
-        live = Live(dir=str(live_dir), dvcyaml=False, save_dvc_exp=False, resume=trainer.iteration > 0)
+        if resumed:
+            restore_log(work, live_dir)
+        else:
+            shutil.rmtree(live_dir, ignore_errors=True)
+        live = Live(dir=str(live_dir), dvcyaml=False, save_dvc_exp=False, resume=resumed)
     end = t.iterations if stop_after is None else min(t.iterations, trainer.iteration + stop_after)
     history = []
     bar = tqdm(total=end, initial=trainer.iteration, disable=not progress, desc="train-smad")
@@ -242,7 +251,7 @@ def fit(trainer: Trainer, checkpoint: Path, live_dir: Path | None, stop_after: i
                 live.log_metric(f"train/{name}", value)
             live.make_summary()
         if trainer.iteration % t.checkpoint_every == 0 or trainer.iteration == end:
-            trainer.save(checkpoint)
+            save_state(work, trainer.save, live_dir)
     bar.close()
     if live is not None:
         live.end()
