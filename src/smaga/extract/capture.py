@@ -18,21 +18,9 @@ from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
 from smaga.io.images import write_image
 from smaga.io.subject import PreparedSubject
+from smaga.io.video import VideoWriter
 
 SPLITS = ("train", "test_pose")  # the splits of the training camera a monocular capture holds
-
-
-def _write_video(path: Path, frames: list[np.ndarray], fps: float, crf: int) -> None:
-    import imageio_ffmpeg
-
-    h, w = frames[0].shape[:2]
-    writer = imageio_ffmpeg.write_frames(str(path), (w, h), fps=float(fps), codec="libx264", pix_fmt_out="yuv420p",
-                                         output_params=["-crf", str(crf)], macro_block_size=1,
-                                         ffmpeg_log_level="error")
-    writer.send(None)  # start the encoder
-    for rgb in frames:
-        writer.send(np.ascontiguousarray(np.clip(np.round(rgb * 255), 0, 255).astype(np.uint8)))
-    writer.close()
 
 
 def export_capture(subject_dir: Path, out: Path, crf: int = 12) -> dict:
@@ -54,7 +42,9 @@ def export_capture(subject_dir: Path, out: Path, crf: int = 12) -> dict:
     poses = subject.poses()
     K = cam.Ks(index) if cam.K_frames is not None else cam.K
     with atomic_dir(out) as tmp:
-        _write_video(tmp / "cam00.mp4", [subject.frame("cam00", t) for t in index], subject.fps(), crf)
+        with VideoWriter(tmp / "cam00.mp4", subject.fps(), crf) as video:  # streamed: one frame in memory
+            for t in index:
+                video.write(subject.frame("cam00", t))
         (tmp / "masks").mkdir()
         for i, t in enumerate(index):
             # binary, as a segmentation tool gives them (the prepared masks are anti-aliased)
