@@ -24,6 +24,9 @@ stages:
       - extract
     outs:
       - ${paths.root}/data/prepared/${subject.name}
+    metrics:
+      - ${paths.root}/reports/stages/prepare/${subject.name}/summary.json:
+          cache: false
 
   template:
     # the body template (anny fitted to poses.npz's rest joints): what the LBS baseline binds to and PGI is
@@ -45,6 +48,9 @@ stages:
       - template
     outs:
       - ${paths.root}/data/template/${subject.name}
+    metrics:
+      - ${paths.root}/reports/stages/template/${subject.name}/summary.json:
+          cache: false
 
   nerf4d:
     cmd: smaga nerf4d --params params.yaml
@@ -65,6 +71,15 @@ stages:
       - nerf4d
     outs:
       - ${paths.root}/models/nerf4d/${subject.name}
+    metrics:
+      - ${paths.root}/reports/stages/nerf4d/${subject.name}/summary.json:
+          cache: false
+      - ${paths.root}/reports/stages/nerf4d/${subject.name}/dvclive/metrics.json:
+          cache: false
+    plots:
+      - ${paths.root}/reports/stages/nerf4d/${subject.name}/dvclive/plots/metrics:
+          cache: false
+          x: step
 
   distill:
     cmd: smaga distill --params params.yaml
@@ -87,6 +102,7 @@ stages:
       - src/smaga/io
       - ${paths.root}/data/prepared/${subject.name}
       - ${paths.root}/models/nerf4d/${subject.name}
+      - ${paths.root}/reports/stages/nerf4d/${subject.name}/summary.json
       - ${paths.root}/data/template/${subject.name}
       - src/smaga/template
     params:
@@ -117,6 +133,9 @@ stages:
       - graph
     outs:
       - ${paths.root}/data/graph/${subject.name}
+    metrics:
+      - ${paths.root}/reports/stages/graph/${subject.name}/summary.json:
+          cache: false
 
   train_smad:
     cmd: smaga train-smad --params params.yaml
@@ -147,6 +166,15 @@ stages:
       # (.<subject>.work-<fingerprint>/, smaga.io.outputs): DVC may delete the outputs before a rerun and run-cache them
       - ${paths.root}/models/${smad.method}/${subject.name}
       - ${paths.root}/data/renders/${subject.name}/${smad.method}
+    metrics:
+      - ${paths.root}/reports/stages/${smad.method}/${subject.name}/summary.json:
+          cache: false
+      - ${paths.root}/reports/stages/${smad.method}/${subject.name}/dvclive/metrics.json:
+          cache: false
+    plots:
+      - ${paths.root}/reports/stages/${smad.method}/${subject.name}/dvclive/plots/metrics:
+          cache: false
+          x: step
 
   train_c0:
     # C0, the control that isolates the deformer: PGI's Gaussians driven by the skeleton alone (conf/smad/c0.yaml
@@ -179,6 +207,15 @@ stages:
       # no `persist` (see train_smad)
       - ${paths.root}/models/smad_c0/${subject.name}
       - ${paths.root}/data/renders/${subject.name}/smad_c0
+    metrics:
+      - ${paths.root}/reports/stages/smad_c0/${subject.name}/summary.json:
+          cache: false
+      - ${paths.root}/reports/stages/smad_c0/${subject.name}/dvclive/metrics.json:
+          cache: false
+    plots:
+      - ${paths.root}/reports/stages/smad_c0/${subject.name}/dvclive/plots/metrics:
+          cache: false
+          x: step
 
   train_lbs:
     cmd: smaga train-lbs --params params.yaml
@@ -205,6 +242,15 @@ stages:
       # no `persist` (see train_smad)
       - ${paths.root}/models/lbs/${subject.name}
       - ${paths.root}/data/renders/${subject.name}/lbs
+    metrics:
+      - ${paths.root}/reports/stages/lbs/${subject.name}/summary.json:
+          cache: false
+      - ${paths.root}/reports/stages/lbs/${subject.name}/dvclive/metrics.json:
+          cache: false
+    plots:
+      - ${paths.root}/reports/stages/lbs/${subject.name}/dvclive/plots/metrics:
+          cache: false
+          x: step
 
   evaluate:
     foreach: ${evaluate.methods}
@@ -239,6 +285,15 @@ stages:
             cache: false
         - ${paths.root}/reports/metrics/${subject.name}/${item}.geometry.csv:
             cache: false
+        # every split's scored frames in order, one row each (`frame` counts them): the plots below read them
+        - ${paths.root}/reports/metrics/${subject.name}/${item}.train.csv:
+            cache: false
+        - ${paths.root}/reports/metrics/${subject.name}/${item}.test_pose.csv:
+            cache: false
+        - ${paths.root}/reports/metrics/${subject.name}/${item}.test_view.csv:
+            cache: false
+        - ${paths.root}/reports/metrics/${subject.name}/${item}.ood.csv:
+            cache: false
       metrics:
         - ${paths.root}/reports/metrics/${subject.name}/${item}.json:
             cache: false
@@ -253,14 +308,61 @@ stages:
       - src/smaga/report
       - src/smaga/evaluate/__init__.py
       - src/smaga/evaluate/renders.py
+      - src/smaga/render
       - src/smaga/io
+      - src/smaga/paths.py
       - ${paths.root}/data/prepared/${subject.name}
       - ${paths.root}/data/renders/${subject.name}
       - ${paths.root}/reports/metrics/${subject.name}
+      # the training curves, PGI's figures and turntable, the stage times of headline.json (evaluate.methods'
+      # default, as in `plots:` below)
+      - ${paths.root}/data/canonical/${subject.name}/gaussians.ply
+      - ${paths.root}/data/canonical/${subject.name}/pgi_metrics.json
+      - ${paths.root}/reports/stages/prepare/${subject.name}/summary.json
+      - ${paths.root}/reports/stages/template/${subject.name}/summary.json
+      - ${paths.root}/reports/stages/graph/${subject.name}/summary.json
+      - ${paths.root}/reports/stages/nerf4d/${subject.name}
+      - ${paths.root}/reports/stages/smad/${subject.name}
+      - ${paths.root}/reports/stages/smad_c0/${subject.name}
+      - ${paths.root}/reports/stages/lbs/${subject.name}
     params:
       - subject.name
       - evaluate.methods
       - report
+      - render
     outs:
       - ${paths.root}/reports/index.html:
           cache: false
+    metrics:
+      # a run's figures in one row of `dvc exp show` (`make exps`)
+      - ${paths.root}/reports/headline.json:
+          cache: false
+
+# `dvc plots show` / `dvc plots diff`: the methods of `evaluate.methods`' default side by side (the training
+# stages' own entries above add each loss curve of their DVCLive logs)
+plots:
+  - test_pose PSNR per scored frame:
+      x: frame
+      y:
+        ${paths.root}/reports/metrics/${subject.name}/smad.test_pose.csv: psnr
+        ${paths.root}/reports/metrics/${subject.name}/smad_c0.test_pose.csv: psnr
+        ${paths.root}/reports/metrics/${subject.name}/lbs.test_pose.csv: psnr
+  - test_pose motion error per scored frame:
+      x: frame
+      y:
+        ${paths.root}/reports/metrics/${subject.name}/smad.test_pose.csv: motion_error
+        ${paths.root}/reports/metrics/${subject.name}/smad_c0.test_pose.csv: motion_error
+        ${paths.root}/reports/metrics/${subject.name}/lbs.test_pose.csv: motion_error
+  - ood PSNR per scored frame:
+      x: frame
+      y:
+        ${paths.root}/reports/metrics/${subject.name}/smad.ood.csv: psnr
+        ${paths.root}/reports/metrics/${subject.name}/smad_c0.ood.csv: psnr
+        ${paths.root}/reports/metrics/${subject.name}/lbs.ood.csv: psnr
+  - photometric training loss:
+      x: step
+      y:
+        ${paths.root}/reports/stages/nerf4d/${subject.name}/dvclive/plots/metrics/train/rgb.tsv: rgb
+        ${paths.root}/reports/stages/smad/${subject.name}/dvclive/plots/metrics/train/rgb.tsv: rgb
+        ${paths.root}/reports/stages/smad_c0/${subject.name}/dvclive/plots/metrics/train/rgb.tsv: rgb
+        ${paths.root}/reports/stages/lbs/${subject.name}/dvclive/plots/metrics/train/l1.tsv: l1

@@ -56,7 +56,7 @@ def test_lbs_stage_repeats_with_two_threads(ball_subject: Path, tmp_path: Path, 
     for k in range(2):
         root = make_ball_root(ball_subject, tmp_path / f"run{k}")
         run_stage("train-lbs", compose([*overrides, f"paths.root={root}"]))
-        summary = json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())
+        summary = json.loads((root / "reports" / "stages" / "lbs" / "ball" / "summary.json").read_bytes())
         runs.append((summary["l1_history"], torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt",
                                                       weights_only=True)["model"]))
     (h0, m0), (h1, m1) = runs

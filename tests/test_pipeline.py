@@ -277,3 +277,75 @@ def test_animate_refuses_bad_requests_in_one_line_and_writes_nothing(built, tmp_
         lines = proc.stderr.strip().splitlines()
         assert len(lines) == 1 and message in lines[0], (args, proc.stderr[-2000:])
         assert not out.exists() and not list(tmp_path.glob(".out*")), args
+
+
+def _dvc_json(repo: Path, env: dict[str, str], *args: str):
+    out = sh_ok([sys.executable, "-m", "dvc", *args, "--json"], repo, env)
+    return json.loads(out[min(i for i in (out.find("{"), out.find("[")) if i >= 0):].splitlines()[0])
+
+
+def _declared_metrics(repo: Path) -> set[str]:
+    """Every metrics file of dvc.yaml, as `dvc metrics show` names it (this repo's params interpolated)."""
+    params = yaml.safe_load((repo / "params.yaml").read_text())
+    subject, method = params["subject"]["name"], params["smad"]["method"]
+    out = set()
+    for stage in yaml.safe_load((repo / "dvc.yaml").read_text())["stages"].values():
+        for item in params["evaluate"]["methods"] if "foreach" in stage else [None]:
+            for entry in (stage.get("do", stage)).get("metrics", []):
+                path = next(iter(entry)) if isinstance(entry, dict) else entry
+                path = path.replace("${paths.root}/", "").replace("${subject.name}", subject)
+                out.add(path.replace("${smad.method}", method).replace("${item}", str(item)))
+    return out
+
+
+def test_dvc_metrics_show_lists_every_stage_and_a_fresh_clone_shows_the_committed_numbers(tiny_repo, tmp_path):
+    repo, env = tiny_repo
+    shown = _dvc_json(repo, env, "metrics", "show")[""]["data"]
+    declared = _declared_metrics(repo)
+    stages = {p.split("/")[2] for p in declared if p.startswith("reports/stages/")}
+    assert stages == {"prepare", "template", "nerf4d", "graph", "smad", "smad_c0", "lbs"}
+    assert set(shown) == declared and all(shown[p]["data"] for p in declared), set(shown) ^ declared
+    assert shown["reports/headline.json"]["data"]["headline"]["smad"]["psnr"] > 10
+    # committed to git (small JSON), the numbers reach a clone that has run nothing and has no DVC cache
+    sh_ok(["git", "add", "-A"], repo, env)
+    sh_ok(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "run"], repo, env)
+    sh_ok(["git", "clone", "-q", str(repo), str(tmp_path / "clone")], tmp_path, env)
+    assert not (tmp_path / "clone" / "models").exists()
+    assert _dvc_json(tmp_path / "clone", env, "metrics", "show")[""]["data"] == shown
+
+
+def test_dvc_plots_show_draws_the_training_losses_and_per_frame_psnr_with_no_network(built, tmp_path):
+    from tests.helpers import chromium
+
+    env, template, page = built.env, tmp_path / "template.html", tmp_path / "plots"
+    sh_ok([sys.executable, "-m", "smaga.report.dvc_plots", str(template)], built.repo, env)
+    sh_ok([sys.executable, "-m", "dvc", "plots", "show", "--html-template", str(template), "-o", str(page)],
+          built.repo, env)
+    html = (page / "index.html").read_text()
+    assert "cdn.jsdelivr" not in html and "http://" not in html.split("<script>")[0]
+    for title in ("test_pose PSNR per scored frame", "photometric training loss"):
+        assert title in html
+    for stage in ("nerf4d", "smad", "smad_c0", "lbs"):
+        assert f"reports/stages/{stage}/skirt_long/dvclive/plots/metrics" in html, stage
+    dom = chromium("--virtual-time-budget=20000", "--dump-dom", (page / "index.html").as_uri(),
+                   profile=tmp_path / "profile").stdout
+    embeds = dom.count('class="vega-embed')
+    # every plot drawn by Vega in the page (an SVG of marks each), none left an empty box
+    assert embeds >= 8 and dom.count('class="marks"') == embeds, (embeds, dom.count('class="marks"'))
+
+
+def test_dvc_exp_run_with_a_changed_setting_lists_both_runs_headlines(tiny_repo):
+    repo, env = tiny_repo
+    sh_ok(["git", "add", "-A"], repo, env)
+    sh_ok(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "run"], repo, env)
+    sh_ok([sys.executable, "-m", "dvc", "exp", "run", "-S", "smad.tau_v=3", "-n", "tau3"], repo, env)
+    rows = _dvc_json(repo, env, "exp", "show")
+    base = next(r for r in rows if r["rev"] != "workspace")
+    runs = [base] + [e["revs"][0] for e in base["experiments"] or []]
+    assert [r["name"] for r in runs[1:]] == ["tau3"]
+    taus, psnrs = [], []
+    for r in runs:
+        data = r["data"]
+        taus.append(data["params"]["params.yaml"]["data"]["smad"]["tau_v"])
+        psnrs.append(data["metrics"]["reports/headline.json"]["data"]["headline"]["smad"]["psnr"])
+    assert taus[1] == 3 and taus[0] != 3 and all(p > 10 for p in psnrs)

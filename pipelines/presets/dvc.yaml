@@ -31,6 +31,9 @@ stages:
         - extract
       outs:
         - ${paths.root}/data/prepared/${key}
+      metrics:
+        - ${paths.root}/reports/stages/prepare/${key}/summary.json:
+            cache: false
 
   template:
     foreach: ${presets.subjects}
@@ -53,6 +56,9 @@ stages:
         - template
       outs:
         - ${paths.root}/data/template/${key}
+      metrics:
+        - ${paths.root}/reports/stages/template/${key}/summary.json:
+            cache: false
 
   nerf4d:
     foreach: ${presets.subjects}
@@ -76,6 +82,15 @@ stages:
         - nerf4d
       outs:
         - ${paths.root}/models/nerf4d/${key}
+      metrics:
+        - ${paths.root}/reports/stages/nerf4d/${key}/summary.json:
+            cache: false
+        - ${paths.root}/reports/stages/nerf4d/${key}/dvclive/metrics.json:
+            cache: false
+      plots:
+        - ${paths.root}/reports/stages/nerf4d/${key}/dvclive/plots/metrics:
+            cache: false
+            x: step
 
   distill:
     foreach: ${presets.subjects}
@@ -101,6 +116,7 @@ stages:
         - src/smaga/io
         - ${paths.root}/data/prepared/${key}
         - ${paths.root}/models/nerf4d/${key}
+        - ${paths.root}/reports/stages/nerf4d/${key}/summary.json
         - ${paths.root}/data/template/${key}
         - src/smaga/template
       params:
@@ -134,6 +150,9 @@ stages:
         - graph
       outs:
         - ${paths.root}/data/graph/${key}
+      metrics:
+        - ${paths.root}/reports/stages/graph/${key}/summary.json:
+            cache: false
 
   train_smad:
     foreach: ${presets.subjects}
@@ -167,6 +186,15 @@ stages:
         # (.<subject>.work-<fingerprint>/, smaga.io.outputs): DVC may delete the outputs before a rerun and run-cache them
         - ${paths.root}/models/${smad.method}/${key}
         - ${paths.root}/data/renders/${key}/${smad.method}
+      metrics:
+        - ${paths.root}/reports/stages/${smad.method}/${key}/summary.json:
+            cache: false
+        - ${paths.root}/reports/stages/${smad.method}/${key}/dvclive/metrics.json:
+            cache: false
+      plots:
+        - ${paths.root}/reports/stages/${smad.method}/${key}/dvclive/plots/metrics:
+            cache: false
+            x: step
 
   train_c0:
     # C0 beside SMAD (conf/smad/c0.yaml over the params' smad), as in the main pipeline
@@ -201,6 +229,15 @@ stages:
         # no `persist` (see train_smad)
         - ${paths.root}/models/smad_c0/${key}
         - ${paths.root}/data/renders/${key}/smad_c0
+      metrics:
+        - ${paths.root}/reports/stages/smad_c0/${key}/summary.json:
+            cache: false
+        - ${paths.root}/reports/stages/smad_c0/${key}/dvclive/metrics.json:
+            cache: false
+      plots:
+        - ${paths.root}/reports/stages/smad_c0/${key}/dvclive/plots/metrics:
+            cache: false
+            x: step
 
   train_lbs:
     foreach: ${presets.subjects}
@@ -230,6 +267,15 @@ stages:
         # no `persist` (see train_smad)
         - ${paths.root}/models/lbs/${key}
         - ${paths.root}/data/renders/${key}/lbs
+      metrics:
+        - ${paths.root}/reports/stages/lbs/${key}/summary.json:
+            cache: false
+        - ${paths.root}/reports/stages/lbs/${key}/dvclive/metrics.json:
+            cache: false
+      plots:
+        - ${paths.root}/reports/stages/lbs/${key}/dvclive/plots/metrics:
+            cache: false
+            x: step
 
   # one stage per preset for every method of evaluate.methods (the main pipeline has one per method)
   evaluate:
@@ -277,8 +323,8 @@ stages:
       - src/smaga/io
       - ${paths.root}/data/prepared
       - ${paths.root}/data/canonical
-      - ${paths.root}/models/nerf4d
-      - ${paths.root}/models/${smad.method}
+      - ${paths.root}/reports/stages/nerf4d
+      - ${paths.root}/reports/stages/${smad.method}
       - ${paths.root}/reports/metrics
     params:
       - subject.name

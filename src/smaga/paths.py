@@ -29,8 +29,15 @@ class PathsConfig:
         return self.base / "data" / "template" / subject
 
     def models(self, stage: str, subject: str) -> Path:
-        """Checkpoints and logs of a training stage."""
+        """Checkpoints of a training stage (cached by DVC, not in git)."""
         return self.base / "models" / stage / subject
+
+    def stage_report(self, stage: str, subject: str) -> Path:
+        """A stage's own figures, committed to git and declared in dvc.yaml: `summary.json` (its metrics: counts,
+        timings, final losses) and, for a training stage, `dvclive/` (DVCLive's metrics.json and plots/metrics/,
+        the training curves). `stage` is the stage's output name: prepare, template, nerf4d, graph, or the
+        method (smad, smad_c0, lbs)."""
+        return self.base / "reports" / "stages" / stage / subject
 
     def renders(self, method: str, subject: str) -> Path:
         """Renders and deformed positions of a method, read by `evaluate`."""

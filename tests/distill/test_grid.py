@@ -35,6 +35,12 @@ def test_time_average_matches_a_brute_force_oracle():
     assert not torch.allclose(got, time_averaged_density(m, pts, torch.tensor([0])))  # time really matters
 
 
+def test_time_average_reports_its_progress_on_stderr(capsys):
+    time_averaged_density(_model(), torch.rand(7, 3), torch.arange(3), chunk=6)  # 2 points a chunk: 4 chunks
+    out, err = capsys.readouterr()
+    assert "distill: density: 100%" in err and "4/4" in err and not out
+
+
 def test_frame_samples():
     assert frame_samples(10, 0).tolist() == list(range(10))
     assert frame_samples(10, 3).tolist() == [0, 4, 9]  # numpy rounds 4.5 to even

@@ -31,9 +31,10 @@ def pgi_run(tmp_path_factory):
 
 def test_nerf4d_outputs(pgi_run):
     root, _, cfg = pgi_run
-    out = root / "models" / "nerf4d" / "ball"
-    assert (out / "checkpoint.pt").is_file() and (out / "live" / "metrics.json").is_file()
-    metrics = json.loads((out / "metrics.json").read_text())
+    out, report = root / "models" / "nerf4d" / "ball", root / "reports" / "stages" / "nerf4d" / "ball"
+    assert [p.name for p in out.iterdir()] == ["checkpoint.pt"]
+    assert (report / "dvclive" / "metrics.json").is_file()
+    metrics = json.loads((report / "summary.json").read_text())
     assert metrics["iou_frames"] == len(range(0, 16, cfg.nerf4d.iou_stride))  # every k-th of 16 training views
     assert metrics["silhouette_iou_mean"] > 0.8
 

@@ -63,6 +63,28 @@ def test_per_frame_tables(evaluated, ball_subject):
     assert frames["scored"].all() and geometry["scored"].all()  # the ball's splits.json marks none unscored
 
 
+def test_per_split_plot_tables_number_the_scored_frames_of_each_split(evaluated, ball_subject):
+    frames = pd.read_csv(evaluated / "reports" / "metrics" / "ball" / "lbs.frames.csv")
+    for split in ("train", "test_pose", "test_view", "ood"):
+        table = pd.read_csv(evaluated / "reports" / "metrics" / "ball" / f"lbs.{split}.csv")
+        want = frames[(frames["split"] == split) & frames["scored"]].reset_index(drop=True)
+        assert list(table["frame"]) == list(range(len(want))) and len(want) > 0
+        assert list(table.columns) == ["frame", "sequence", "cam", "t", "psnr", "psnr_person", "ssim",
+                                       "lpips_proxy", "motion_error"]
+        for col in ("sequence", "cam", "t", "psnr", "motion_error"):
+            pd.testing.assert_series_equal(table[col], want[col], check_names=False)
+
+
+def test_a_plot_table_keeps_only_scored_rows_and_is_a_header_for_a_split_not_scored():
+    from smaga.evaluate.stage import PLOT_COLUMNS, plot_table
+
+    rows = [{"sequence": "a", "cam": "c", "t": t, "scored": t != 1, "psnr": 20.0 + t, "motion_error": 0.1}
+            for t in range(4)]
+    table = plot_table(rows)
+    assert list(table["frame"]) == [0, 1, 2] and list(table["t"]) == [0, 2, 3]
+    assert list(plot_table([]).columns) == PLOT_COLUMNS and len(plot_table([])) == 0
+
+
 def test_tracking_sees_following_not_covering(evaluated):
     smad, lbs = _metrics(evaluated, "smad"), _metrics(evaluated, "lbs")
     for split in ("train", "test_pose", "ood"):
@@ -129,3 +151,15 @@ def test_bad_setting_names_the_key(ball_subject, tmp_path):
     root = make_workspace(ball_subject, tmp_path, {"smad": (exact, 0.0)})
     with pytest.raises(SmagaError, match="evaluate.mask_mode"):
         run_stage("evaluate", config(root, "evaluate.methods=[smad]", "evaluate.mask_mode=inside"))
+
+
+def test_progress_bars_name_the_method_and_split_on_stderr(ball_subject, tmp_path, capsys):
+    root = make_workspace(ball_subject, tmp_path, {"smad": (exact, 0.0)})
+    run_stage("evaluate", config(root, "evaluate.methods=[smad]"))
+    out, err = capsys.readouterr()
+    splits = json.loads((ball_subject / "splits.json").read_text())
+    s = splits["test_pose"]
+    n_images = len(s["cameras"]) * sum(len(q["frames"]) for q in s["sequences"])
+    assert "evaluate smad: test_pose: 100%" in err and f"{n_images}/{n_images}" in err
+    assert "evaluate smad: test_pose geometry: 100%" in err
+    assert "evaluate smad" not in out  # the bars stay off stdout, which a pipe may parse

@@ -256,11 +256,11 @@ def _cli(verb: str, root: Path, **kwargs) -> list[str]:
 
 # (verb, its outputs (the model folder first), whether it resumes, the timing fields of its JSON files)
 OUTPUTS = [
-    ("nerf4d", ["models/nerf4d/ball"], False, {"metrics.json": ["seconds"]}),
-    ("train-smad", ["models/smad/ball", "data/renders/ball/smad"], True,
+    ("nerf4d", ["models/nerf4d/ball", "reports/stages/nerf4d/ball"], False, {"summary.json": ["seconds"]}),
+    ("train-smad", ["models/smad/ball", "data/renders/ball/smad", "reports/stages/smad/ball"], True,
      {"summary.json": ["train_seconds", "total_seconds", "peak_rss_mb"]}),
     # resumed_from_checkpoint: how the run got there, which a kill changes by design
-    ("train-lbs", ["models/lbs/ball", "data/renders/ball/lbs"], True,
+    ("train-lbs", ["models/lbs/ball", "data/renders/ball/lbs", "reports/stages/lbs/ball"], True,
      {"summary.json": ["train_seconds", "render_seconds", "resumed_from_checkpoint"]}),
 ]
 

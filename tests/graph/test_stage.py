@@ -26,5 +26,5 @@ def test_graph_stage_reads_ply_and_writes_graph(tmp_path):
     run_stage("graph", cfg)
     graph = load_graph(graph_path(cfg.paths, "skirt"))
     assert 50 <= len(graph.nodes) <= 60 and graph.assignment.shape == (300,)
-    summary = json.loads(graph_path(cfg.paths, "skirt").with_name("graph.json").read_text())
+    summary = json.loads((cfg.paths.stage_report("graph", "skirt") / "summary.json").read_text())
     assert summary["nodes"] == len(graph.nodes) and summary["k"] == 5

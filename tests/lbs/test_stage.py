@@ -39,7 +39,7 @@ def trained(ball_root: Path) -> Path:
 
 
 def test_loss_falls_and_renders_have_the_contract_shapes(trained: Path):
-    summary = json.loads((trained / "models" / "lbs" / "ball" / "summary.json").read_text())
+    summary = json.loads((trained / "reports" / "stages" / "lbs" / "ball" / "summary.json").read_text())
     hist = summary["l1_history"]
     assert summary["iterations"] == 60 and len(hist) == 12
     assert np.mean(hist[-3:]) < 0.8 * np.mean(hist[:3]), hist
@@ -56,7 +56,8 @@ def test_loss_falls_and_renders_have_the_contract_shapes(trained: Path):
     frames = subject.splits()["test_pose"].frames
     got = np.load(renders / "test_pose" / "centres.npy").mean(1)
     np.testing.assert_allclose(got - got[0], poses.transl[frames] - poses.transl[frames[0]], atol=0.03)
-    assert (trained / "models" / "lbs" / "ball" / "dvclive" / "metrics.json").is_file()
+    assert (trained / "reports" / "stages" / "lbs" / "ball" / "dvclive" / "metrics.json").is_file()
+    assert [p.name for p in (trained / "models" / "lbs" / "ball").iterdir()] == ["checkpoint.pt"]
 
 
 def _interrupt_at(monkeypatch, iteration: int) -> None:
@@ -86,7 +87,7 @@ def test_resume_from_checkpoint_equals_uninterrupted_run(trained: Path, ball_sub
     (work,) = _work(root)
     assert torch.load(work / STATE / CHECKPOINT, weights_only=True)["iteration"] == 20
     run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
-    summary = json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())
+    summary = json.loads((root / "reports" / "stages" / "lbs" / "ball" / "summary.json").read_text())
     assert summary["resumed_from_checkpoint"] and _work(root) == []
     a = torch.load(trained / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=True)["model"]
     b = torch.load(root / "models" / "lbs" / "ball" / "checkpoint.pt", weights_only=True)["model"]
@@ -96,7 +97,8 @@ def test_resume_from_checkpoint_equals_uninterrupted_run(trained: Path, ball_sub
     ck = "models/lbs/ball/checkpoint.pt"  # byte for byte: what `dvc repro` caches does not depend on a kill
     assert (root / ck).read_bytes() == (trained / ck).read_bytes()
     log = "dvclive/plots/metrics/train/l1_mean.tsv"  # the log of the killed run's iterations past 20 is not repeated
-    assert (root / "models/lbs/ball" / log).read_bytes() == (trained / "models/lbs/ball" / log).read_bytes()
+    report = "reports/stages/lbs/ball"
+    assert (root / report / log).read_bytes() == (trained / report / log).read_bytes()
 
 
 def test_a_missing_or_faceless_template_is_reported(ball_subject: Path, tmp_path: Path):
@@ -129,7 +131,8 @@ def test_an_interrupted_runs_state_is_not_resumed_once_the_frames_change(trained
     frame = next((root / "data" / "prepared" / "ball" / "frames" / "cam00").iterdir())
     frame.write_bytes(next(p for p in frame.parent.iterdir() if p != frame).read_bytes())  # other pixels
     run_stage("train-lbs", _cfg(root, "lbs.render_splits=[train]"))
-    assert not json.loads((root / "models" / "lbs" / "ball" / "summary.json").read_text())["resumed_from_checkpoint"]
+    summary = json.loads((root / "reports" / "stages" / "lbs" / "ball" / "summary.json").read_text())
+    assert not summary["resumed_from_checkpoint"]
     assert not stale.exists() and _work(root) == []
 
 
@@ -140,7 +143,7 @@ def test_a_crafted_checkpoint_stops_train_lbs_without_running_its_code(trained: 
     root = tmp_path / "ws"
     shutil.copytree(trained, root, symlinks=True)
     model_dir = root / "models" / "lbs" / "ball"
-    summary = (model_dir / "summary.json").read_bytes()
+    summary = (root / "reports" / "stages" / "lbs" / "ball" / "summary.json").read_bytes()
     marker = tmp_path / "ran.marker"
     cfg = _cfg(root, "lbs.render_splits=[train]")
     key = fingerprint(cfg, cfg.paths.prepared("ball"), template_file(cfg.paths.template("ball")))
@@ -149,4 +152,4 @@ def test_a_crafted_checkpoint_stops_train_lbs_without_running_its_code(trained: 
     with pytest.raises(SmagaError, match=r"checkpoint\.pt: unreadable checkpoint \(UnpicklingError") as err:
         run_stage("train-lbs", cfg)
     assert "\n" not in str(err.value) and not marker.exists()
-    assert (model_dir / "summary.json").read_bytes() == summary
+    assert (root / "reports" / "stages" / "lbs" / "ball" / "summary.json").read_bytes() == summary

@@ -31,7 +31,7 @@ def test_every_per_subject_stage_is_its_main_twin(name):
     assert preset["foreach"] == "${presets.subjects}" and preset["do"]["wdir"] == "../.."
     do = preset["do"]
     assert do["cmd"] == main["cmd"] + " --preset ${key}"
-    for key in ("deps", "params", "outs", "metrics"):
+    for key in ("deps", "params", "outs", "metrics", "plots"):
         assert do.get(key) == _as_preset(main.get(key)), key
 
 

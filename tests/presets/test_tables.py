@@ -31,8 +31,9 @@ def _subject(root: Path, name: str, pgi: tuple[float, float, float, float], psnr
     _write(root / "data" / "canonical" / name / "pgi_metrics.json",
            {"coverage_gaussians": cov, "coverage_template": 0.2, "precision_gaussians": prec, "silhouette_iou": iou,
             "n_gaussians": 1000})
-    _write(root / "models" / "nerf4d" / name / "metrics.json", {"seconds": {"total": secs}})
-    _write(root / "models" / "smad" / name / "summary.json", {"train_seconds": train_s, "peak_rss_mb": 3000.0})
+    _write(root / "reports" / "stages" / "nerf4d" / name / "summary.json", {"seconds": {"total": secs}})
+    _write(root / "reports" / "stages" / "smad" / name / "summary.json",
+           {"train_seconds": train_s, "peak_rss_mb": 3000.0})
     for i, method in enumerate(("smad", "lbs")):
         split = {"psnr": psnr[i], "lpips_proxy": lpips[i], "garment_error_mm": garment[i]}
         _write(root / "reports" / "metrics" / name / f"{method}.json",

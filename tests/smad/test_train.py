@@ -42,11 +42,13 @@ def test_train_smad_stage_writes_model_log_and_renders(ball_root):
     cfg = _cfg(ball_root)
     run_stage("train-smad", cfg)
     model_dir = ball_root / "models" / "smad" / "ball"
-    assert {"model.pt", "checkpoint.pt", "summary.json", "live"} <= {p.name for p in model_dir.iterdir()}
+    assert {p.name for p in model_dir.iterdir()} == {"model.pt", "checkpoint.pt"}
     assert [p.name for p in model_dir.parent.iterdir()] == ["ball"]  # no lock, journal or resume folder left
-    summary = json.loads((model_dir / "summary.json").read_text())
+    report = ball_root / "reports" / "stages" / "smad" / "ball"
+    summary = json.loads((report / "summary.json").read_text())
     assert summary["iterations"] == 6 and np.isfinite(summary["final_losses"]["total"])
-    assert (model_dir / "live" / "metrics.json").is_file()
+    assert json.loads((report / "dvclive" / "metrics.json").read_text())["step"] == 6
+    assert (report / "dvclive" / "plots" / "metrics" / "train" / "rgb.tsv").is_file()
     subject = PreparedSubject(ball_root / "data" / "prepared" / "ball")
     renders = ball_root / "data" / "renders" / "ball" / "smad"
     for name, split in subject.splits().items():

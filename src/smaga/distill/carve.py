@@ -25,6 +25,7 @@ import math
 from typing import NamedTuple
 
 import torch
+from tqdm import tqdm
 
 from smaga.distill.depth import RayDepths
 from smaga.errors import SmagaError
@@ -84,7 +85,7 @@ def carve_votes(model: NeRF4D, rays: RayDepths, hull: Grid, hull_occ: torch.Tens
     n = int(torch.tensor(grid.shape).prod())
     votes = Votes(*(torch.zeros(n, dtype=torch.int32) for _ in range(3)))
     step = grid.voxel / 2
-    for k in range(len(rays.views)):
+    for k in tqdm(range(len(rays.views)), desc="distill: carving", unit="view", mininterval=5.0):
         t = int(rays.views.times[k])
         pix = torch.nonzero(rays.near[k] < rays.far[k]).flatten()
         hits: list[list[torch.Tensor]] = [[], [], []]

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from smaga.errors import SmagaError
 from smaga.io.subject import PreparedSubject
@@ -69,7 +70,7 @@ def ray_depths(model: NeRF4D, warp: SkeletonWarp, train_views: Views, hull: Grid
     depth = torch.full(near.shape, float("inf"))
     front = depth.clone()
     out = []
-    for v in range(len(views)):
+    for v in tqdm(range(len(views)), desc="distill: ray depths", unit="view", mininterval=5.0):
         pix = torch.nonzero(near[v] < far[v]).flatten()
         for s in range(0, len(pix), chunk):
             p = pix[s : s + chunk][None]

@@ -10,6 +10,7 @@ consistency, which each frame's own shape can escape (docs/experiments/pgi-resid
 from __future__ import annotations
 
 import numpy as np
+from tqdm import tqdm
 
 from smaga.distill.depth import RayDepths
 from smaga.scene import ClothedScene
@@ -22,7 +23,7 @@ def signed_depth_errors(rays: RayDepths, frames: list[int], scene: ClothedScene)
     frames: the global frame index of each of the warp's times (the checkpoint's meta["frames"]).
     """
     errors, garment = [], []
-    for v, cam in enumerate(rays.views.cams):
+    for v, cam in enumerate(tqdm(rays.views.cams, desc="distill: depth errors", unit="view", mininterval=5.0)):
         frag = scene.fragments(cam, int(frames[int(rays.views.times[v])]))
         gt, face = frag.depth.reshape(-1), frag.face_id.reshape(-1)
         nerf = rays.depth[v].numpy().astype(np.float64)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 from scipy.spatial import cKDTree
+from tqdm import tqdm
 
 from smaga.errors import SmagaError
 from smaga.nerf4d import NeRF4D
@@ -30,7 +31,7 @@ def time_averaged_density(model: NeRF4D, points: torch.Tensor, times: torch.Tens
     out = torch.zeros(points.shape[0], device=points.device)
     times = times.to(points.device)
     per = max(chunk // len(times), 1)  # points per chunk, so that a chunk holds `chunk` (point, time) pairs
-    for s in range(0, points.shape[0], per):
+    for s in tqdm(range(0, points.shape[0], per), desc="distill: density", unit="chunk", mininterval=5.0):
         x = points[s : s + per]
         xs = x[:, None].expand(-1, len(times), 3).reshape(-1, 3)
         ts = times[None].expand(x.shape[0], -1).reshape(-1)

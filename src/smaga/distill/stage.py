@@ -21,7 +21,8 @@ from smaga.distill.gaussians import distil
 from smaga.io.atomic import atomic_dir
 from smaga.io.ply import GaussianPly, write_ply
 from smaga.io.subject import PreparedSubject
-from smaga.nerf4d import CHECKPOINT, METRICS, load_checkpoint
+from smaga.io.outputs import SUMMARY
+from smaga.nerf4d import CHECKPOINT, load_checkpoint
 
 _SH_C0 = 0.28209479177387814  # degree-0 real spherical harmonic: rgb = 0.5 + C0 * f_dc
 
@@ -40,8 +41,8 @@ def write_gaussians(path: Path, g: dict[str, np.ndarray], opacity: float) -> Non
     ))
 
 
-def _nerf_iou(nerf_dir: Path) -> float:
-    path = nerf_dir / METRICS
+def _nerf_iou(path: Path) -> float:
+    """The 4D NeRF's silhouette IoU from its stage summary (NaN where a run wrote none)."""
     if not path.is_file():
         return float("nan")
     return float(json.loads(path.read_text()).get("silhouette_iou_mean", float("nan")))
@@ -53,7 +54,7 @@ def run(cfg: SmagaConfig) -> None:
     nerf_dir = cfg.paths.models("nerf4d", cfg.subject.name)
     model, hull, hull_occ, meta = load_checkpoint(nerf_dir / CHECKPOINT)
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
-    pgi, template, summary = distil(cfg, model, hull, hull_occ, meta, subject, _nerf_iou(nerf_dir))
+    pgi, template, summary = distil(cfg, model, hull, hull_occ, meta, subject, _nerf_iou(cfg.paths.stage_report("nerf4d", subject.name) / SUMMARY))
     out = cfg.paths.canonical(subject.name)
     out.parent.mkdir(parents=True, exist_ok=True)
     with atomic_dir(out) as tmp:

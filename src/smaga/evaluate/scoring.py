@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from tqdm import tqdm
 
 from smaga.errors import SmagaError
 from smaga.evaluate import geometry, image_metrics, motion
@@ -58,6 +59,8 @@ def score_images(subject: PreparedSubject, renders: MethodRenders, name: str, sp
     regions = GarmentRegions.of(subject) if subject.has_gt() else None
     if regions is not None and regions.n_garment_faces == 0:  # no garment mesh: no psnr_garment column
         regions = None
+    n_images = len(split.cameras) * sum(len(seq.frames) for seq in split.sequences)
+    bar = tqdm(total=n_images, desc=f"evaluate {renders.method}: {name}", unit="image", mininterval=5.0)
     for cam in split.cameras:
         box = crop_box(subject, split, cam, cfg)
         for seq in split.sequences:
@@ -81,6 +84,8 @@ def score_images(subject: PreparedSubject, renders: MethodRenders, name: str, sp
                     row["motion_error"] = motion.motion_error(pred_prev, pred, gt_prev, gt, fg | fg_prev)
                 prev = (pred, gt, fg)
                 rows.append(row)
+                bar.update(1)
+    bar.close()
     return rows
 
 
@@ -99,6 +104,8 @@ def score_geometry(subject: PreparedSubject, renders: MethodRenders, name: str, 
     truth0 = {"garment": np.asarray(garment[t0]), "body": np.asarray(body[t0])}
     ties = {part: geometry.tie(v, centres[0], cfg.tracking_k) for part, v in truth0.items()}
     rows, i = [], 0
+    bar = tqdm(total=len(split.frames), desc=f"evaluate {renders.method}: {name} geometry", unit="frame",
+               mininterval=5.0)
     for seq in split.sequences:
         unscored = set(seq.unscored)
         for t in seq.frames:
@@ -110,6 +117,8 @@ def score_geometry(subject: PreparedSubject, renders: MethodRenders, name: str, 
                     ties[part], truth0[part], centres[0], truth[part], centres[i])
             rows.append(row)
             i += 1
+            bar.update(1)
+    bar.close()
     return rows
 
 

@@ -6,6 +6,8 @@ Writes, per method, under `<root>/reports/metrics/<subject>/`:
                           motion_error
   <method>.geometry.csv   one row per (split, frame): scored, coverage and tracking errors in mm (header only
                           without gt/)
+  <method>.<split>.csv    for each split name of splits.json's schema: its scored rows in order, numbered by
+                          `frame` (what dvc.yaml's `plots:` draw); header only for a split not scored
 The JSON summarises the scored frames only (splits.json's `unscored` frames are in the CSVs, flagged).
 Every method is scored before anything is written, so a bad render leaves no output at all.
 """
@@ -26,9 +28,11 @@ from smaga.evaluate.scoring import score_method
 from smaga.evaluate.config import EvaluateConfig
 from smaga.evaluate.renders import MethodRenders
 from smaga.io.atomic import atomic_file, write_text
-from smaga.io.subject import PreparedSubject, Split, present_splits
+from smaga.io.subject import SPLITS, PreparedSubject, Split, present_splits
 
 GEOMETRY_COLUMNS = ["split", "sequence", "t", "scored", *scoring.GEOMETRY_METRICS]
+PLOT_COLUMNS = ["frame", "sequence", "cam", "t", "psnr", "psnr_person", "psnr_garment", "ssim", "lpips_proxy",
+                "lpips", "motion_error"]
 LIBRARIES = ("numpy", "scipy", "scikit-image", "openimageio", "smaga", "lpips")
 
 
@@ -72,13 +76,23 @@ def protocol(cfg: EvaluateConfig, subject: PreparedSubject, splits: dict[str, Sp
     }
 
 
+def plot_table(rows: list[dict]) -> pd.DataFrame:
+    """A split's scored image rows in order, `frame` counting them: one x axis for every method's plot (every
+    method scores the same frames). The columns a row lacks (lpips without the network) are left out."""
+    table = pd.DataFrame([r for r in rows if r["scored"]])
+    table.insert(0, "frame", range(len(table)))
+    return table[[c for c in PLOT_COLUMNS if c in table.columns]] if len(table) else pd.DataFrame(columns=PLOT_COLUMNS)
+
+
 def _write(folder: Path, method: str, scores: dict[str, scoring.SplitScores], cfg: EvaluateConfig,
            proto: dict) -> None:
     doc = {name: scoring.summarise(s, cfg) for name, s in scores.items()}
     doc["protocol"] = proto
     frames = pd.DataFrame([r for s in scores.values() for r in s.frames])
     geometry = pd.DataFrame([r for s in scores.values() for r in s.geometry], columns=GEOMETRY_COLUMNS)
-    for suffix, table in ((".frames.csv", frames), (".geometry.csv", geometry)):
+    tables = [(".frames.csv", frames), (".geometry.csv", geometry)]
+    tables += [(f".{name}.csv", plot_table(scores[name].frames if name in scores else [])) for name in SPLITS]
+    for suffix, table in tables:
         with atomic_file(folder / f"{method}{suffix}") as tmp:
             table.to_csv(tmp, index=False, float_format="%.9g")
     # the JSON last: it is the file DVC and the report key on

@@ -1,12 +1,13 @@
 """`smaga graph`: canonical Gaussians (.ply) -> the Gaussian graph (docs/smad.md, "The graph").
 
 Reads  <root>/data/canonical/<subject>/gaussians.ply   (the PGI output)
-Writes <root>/data/graph/<subject>/graph.npz            (smaga.graph.io) and graph.json (summary)
+Writes <root>/data/graph/<subject>/graph.npz            (smaga.graph.io)
+       <root>/reports/stages/graph/<subject>/summary.json (counts, rho_a, median edge length, the stage's time)
 """
 
 from __future__ import annotations
 
-import json
+import time
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
 from smaga.graph.build import Gaussians, build_graph
 from smaga.graph.io import graph_path, save_graph
-from smaga.io.atomic import write_text
+from smaga.io.outputs import write_summary
 
 
 def read_canonical(path: Path) -> Gaussians:
@@ -37,6 +38,7 @@ def read_canonical(path: Path) -> Gaussians:
 
 
 def run(cfg: SmagaConfig) -> None:
+    start = time.perf_counter()
     g = cfg.graph
     g.check()  # again: a config built in code (dataclasses.replace, the tests) skips validate
     src = cfg.paths.canonical(cfg.subject.name) / "gaussians.ply"
@@ -44,5 +46,6 @@ def run(cfg: SmagaConfig) -> None:
     dest = graph_path(cfg.paths, cfg.subject.name)
     save_graph(dest, graph)
     summary = {"gaussians": int(len(graph.assignment)), "nodes": len(graph.nodes), "edges": int(len(graph.senders)),
-               "rho_a": graph.rho_a, "median_edge": float(np.median(graph.rest_lengths)), "k": g.k}
-    write_text(dest.with_name("graph.json"), json.dumps(summary, indent=1))
+               "rho_a": graph.rho_a, "median_edge": float(np.median(graph.rest_lengths)), "k": g.k,
+               "seconds": round(time.perf_counter() - start, 1)}
+    write_summary(cfg.paths.stage_report("graph", cfg.subject.name), summary)

@@ -13,6 +13,7 @@ Beside the model folder `<parent>/<name>` (none of them a DVC output, so `dvc re
 from __future__ import annotations
 
 import contextlib
+import json
 import shutil
 import sys
 from pathlib import Path
@@ -24,6 +25,16 @@ from smaga.io.publish import publication, recover
 
 STATE = "state"
 CHECKPOINT = "checkpoint.pt"
+SUMMARY = "summary.json"  # a stage's metrics in its stage report (PathsConfig.stage_report), declared in dvc.yaml
+LOG = "dvclive"  # a training stage's DVCLive folder: in the resume folder while training, in its stage report after
+
+
+def write_summary(report: Path, doc: dict[str, Any]) -> Path:
+    """Write a stage's metrics as `report`/summary.json (atomic: a reader never sees half a file)."""
+    path = Path(report) / SUMMARY
+    with atomic_file(path) as tmp:
+        tmp.write_text(json.dumps(doc, indent=1) + "\n")
+    return path
 
 
 def work_dir(model_dir: Path, fingerprint: str) -> Path:

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from smaga.errors import SmagaError
 from smaga.io.images import write_image
@@ -40,7 +41,8 @@ def render_split(model: LbsAvatar, subject: PreparedSubject, split_name: str, ca
     cams = {c: camera(subject, c, split.frames) for c in split.cameras}
     centres = np.zeros((len(split.frames), model.n_gaussians, 3), np.float32)
     scores = []
-    for k, t in enumerate(split.frames):
+    bar = tqdm(split.frames, desc=f"render lbs: {split_name}", unit="frame", mininterval=5.0)
+    for k, t in enumerate(bar):
         posed = model(drive.bones[k].to(device), drive.local_rot[k].to(device))
         centres[k] = posed.means.cpu().numpy()
         for cam_id, cam in cams.items():

@@ -2,9 +2,10 @@
 
 Reads  <root>/data/prepared/<subject>/ (frames, cameras, poses.npz, splits.json; never gt/)
        <root>/data/template/<subject>/template.npz (the body template of `smaga template`)
-Writes <root>/models/lbs/<subject>/     checkpoint.pt (the final one), dvclive/ (training log), summary.json
+Writes <root>/models/lbs/<subject>/checkpoint.pt        the final checkpoint (DVC's cache)
        <root>/data/renders/<subject>/lbs/<split>/...   renders and centres.npy for `evaluate`
-both published in one step after training and rendering (smaga.io.outputs); the resume state of an unfinished
+       <root>/reports/stages/lbs/<subject>/           summary.json and dvclive/ (git: metrics, training curves)
+all published in one step after training and rendering (smaga.io.outputs); the resume state of an unfinished
 run (checkpoint and log) lives in <root>/models/lbs/.<subject>.work-<fingerprint>/.
 """
 
@@ -23,7 +24,7 @@ from omegaconf import OmegaConf
 
 from smaga.config import SmagaConfig
 from smaga.io.digest import content_digest
-from smaga.io.outputs import CHECKPOINT, STATE, StageOutputs, restore_log, stage_outputs
+from smaga.io.outputs import CHECKPOINT, LOG, STATE, StageOutputs, restore_log, stage_outputs
 from smaga.io.subject import PreparedSubject, present_splits
 from smaga.template import template_file
 from smaga.lbs import densify
@@ -34,7 +35,6 @@ from smaga.lbs.template import load_template
 from smaga.lbs.train import FingerprintMismatch, TrainState, build_optimizer, load_checkpoint, train
 
 METHOD = "lbs"
-LOG = "dvclive"  # the training log's folder, in the resume folder while training and in the model folder after
 
 
 def fingerprint(cfg: SmagaConfig, subject_root: Path, template: Path) -> str:
@@ -55,7 +55,10 @@ def fingerprint(cfg: SmagaConfig, subject_root: Path, template: Path) -> str:
 def run(cfg: SmagaConfig) -> None:
     cfg.lbs.check()
     name = cfg.subject.name
-    with stage_outputs("train-lbs", cfg.paths.models(METHOD, name), cfg.paths.renders(METHOD, name)) as outs:
+    report = cfg.paths.stage_report(METHOD, name)
+    report.parent.mkdir(parents=True, exist_ok=True)
+    with stage_outputs("train-lbs", cfg.paths.models(METHOD, name), cfg.paths.renders(METHOD, name),
+                       report) as outs:
         _train_and_render(cfg, outs)
 
 
@@ -81,19 +84,19 @@ def _train_and_render(cfg: SmagaConfig, outs: StageOutputs) -> None:
     model.eval()
     start = time.perf_counter()
     scores = {}
-    with outs.publish() as (model_dir, renders):
+    with outs.publish() as (model_dir, renders, report):
         for name in rendered:
             (renders / name).mkdir()
             scores[name] = render_split(model, subject, name, canonical, renders / name, rcfg, device)
         shutil.copyfile(work / STATE / CHECKPOINT, model_dir / CHECKPOINT)
-        shutil.copytree(work / LOG, model_dir / LOG)
+        shutil.copytree(work / LOG, report / LOG)
         summary = {
             "method": METHOD, "subject": cfg.subject.name, "iterations": state.iteration,
             "gaussians": model.n_gaussians, "resumed_from_checkpoint": resumed, "train_seconds": train_s,
             "render_seconds": time.perf_counter() - start, "l1_history": state.history,
             "psnr_lbs_internal": {k: v["psnr"] for k, v in scores.items()}, "splits_absent": absent,
         }  # fmt: skip
-        (model_dir / "summary.json").write_text(json.dumps(summary, indent=1))
+        (report / "summary.json").write_text(json.dumps(summary, indent=1))
     for name, s in scores.items():
         print(f"train-lbs: {name}: PSNR {s['psnr']:.2f} dB over {s['images']} images", file=sys.stderr)
 
@@ -103,6 +106,7 @@ def _train(cfg: SmagaConfig, model: LbsAvatar, data: TrainViews, work: Path, fp:
     from dvclive import Live
 
     state, opt, resumed = _start(cfg, model, work, fp)
+    # dvc.yaml declares the log's metrics and plots in this stage's entry (see smaga.smad.train.fit)
     with Live(dir=str(work / LOG), dvcyaml=False, save_dvc_exp=False, resume=resumed) as live:
         state = train(model, data, cfg.lbs, work, state, opt, live, cfg.render, fp)
     return state, resumed

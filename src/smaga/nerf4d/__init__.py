@@ -6,7 +6,7 @@ The public API, what other packages may import (`from smaga.nerf4d import ...`; 
   `gather_rays`, `view_headings`, `heading_weights`;
 - the skeleton warp `SkeletonWarp`, and the hull's grid and mask votes: `Grid`, `mask_votes`, `held`;
 - a trained model: `NeRF4D`, `FieldSpec`, `render_rays`, `load_checkpoint`, `silhouette_iou`, and the stage's
-  file names `CHECKPOINT`, `METRICS`;
+  checkpoint's file name `CHECKPOINT`;
 - training, for the experiments that retrain it: `Setup`, `setup`, `provenance`, `train`, `sample_rays`,
   `losses`.
 
@@ -23,7 +23,7 @@ from smaga._lazy import lazy_exports
 
 if TYPE_CHECKING:
     from smaga.nerf4d.hull import Grid, held, mask_votes
-    from smaga.nerf4d.model import (CHECKPOINT, METRICS, FieldSpec, NeRF4D, load_checkpoint, render_rays,
+    from smaga.nerf4d.model import (CHECKPOINT, FieldSpec, NeRF4D, load_checkpoint, render_rays,
                                     silhouette_iou)
     from smaga.nerf4d.objective import losses
     from smaga.nerf4d.training import Setup, provenance, sample_rays, setup, train
@@ -33,7 +33,7 @@ if TYPE_CHECKING:
 
 __all__, __getattr__ = lazy_exports(__name__, {
     "hull": ("Grid", "held", "mask_votes"),
-    "model": ("CHECKPOINT", "METRICS", "FieldSpec", "NeRF4D", "load_checkpoint", "render_rays", "silhouette_iou"),
+    "model": ("CHECKPOINT", "FieldSpec", "NeRF4D", "load_checkpoint", "render_rays", "silhouette_iou"),
     "objective": ("losses",),
     "training": ("Setup", "provenance", "sample_rays", "setup", "train"),
     "views": ("Views", "gather_rays", "heading_weights", "load_views", "pixel_dirs", "ray_pools", "view_headings",

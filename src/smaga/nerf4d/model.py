@@ -23,7 +23,6 @@ from smaga.nerf4d.views import Views, gather_rays
 from smaga.nerf4d.warp import SkeletonWarp
 
 CHECKPOINT = "checkpoint.pt"  # the stage's networks, normalisation, hull and provenance (`save_checkpoint`)
-METRICS = "metrics.json"  # the stage's silhouette IoU, final losses and timings
 # FieldSpec keys of checkpoints written up to commit 0429a94, and the only values this code can load
 _RETIRED_SPEC = {"geometry": "density", "residual": "free", "motion_taus": []}
 

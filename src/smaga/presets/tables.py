@@ -3,8 +3,8 @@
 Reads, for `subject` and every key of `presets.subjects` (all under `paths.root`):
   data/prepared/<s>/meta.json             the benchmark's framing and motion (smaga synth's "benchmark")
   data/canonical/<s>/pgi_metrics.json     PGI coverage, precision, silhouette IoU (smaga distill)
-  models/nerf4d/<s>/metrics.json          the 4D NeRF's stage time
-  models/<smad.method>/<s>/summary.json   the deformer's training time and peak memory
+  reports/stages/nerf4d/<s>/summary.json         the 4D NeRF's stage time
+  reports/stages/<smad.method>/<s>/summary.json  the deformer's training time and peak memory
   reports/metrics/<s>/<method>.json       every split's image and 3D metrics of `evaluate.methods`
 Writes <root>/reports/presets/
   benchmark.csv  one line per synthetic subject: the training frames' mask height, scored frames, clips, bars
@@ -25,6 +25,7 @@ import pandas as pd
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
 from smaga.io.atomic import atomic_dir
+from smaga.io.outputs import SUMMARY
 
 # The acceptance bars of PGI and SMAD (docs/pgi.md, docs/smad.md): a column says whether a figure meets its bar.
 PGI_AT_LEAST = {"coverage": 0.95, "precision": 0.90, "silhouette_iou": 0.90}
@@ -63,7 +64,7 @@ def subjects(cfg: SmagaConfig) -> dict[str, str]:
 def pgi_row(cfg: SmagaConfig, name: str) -> dict:
     """One subject's PGI figures (distill's metrics, the NeRF's stage time) and whether each meets its bar."""
     pgi = _json(cfg.paths.canonical(name) / "pgi_metrics.json")
-    nerf = _json(cfg.paths.models("nerf4d", name) / "metrics.json")
+    nerf = _json(cfg.paths.stage_report("nerf4d", name) / SUMMARY)
     row = {"subject": name, "coverage": pgi.get("coverage_gaussians", math.nan),
            "coverage_template": pgi.get("coverage_template", math.nan),
            "precision": pgi.get("precision_gaussians", math.nan),
@@ -97,7 +98,7 @@ def method_rows(cfg: SmagaConfig, name: str, kind: str) -> list[dict]:
     ours, base = methods[:2]
     folder = cfg.paths.reports() / "metrics" / name
     docs = {m: _json(folder / f"{m}.json") for m in (ours, base)}
-    summary = _json(cfg.paths.models(cfg.smad.method, name) / "summary.json")
+    summary = _json(cfg.paths.stage_report(cfg.smad.method, name) / SUMMARY)
     rows = []
     for split in [s for s in docs[ours] if s != "protocol"]:
         row = {"subject": name, "control": kind == "tight", "split": split}

@@ -57,3 +57,35 @@ def geometry_plot(geometry: dict[str, pd.DataFrame], splits: list[str]) -> str:
             ax.plot(range(len(rows)), rows["garment_error_mm"], color=colour, lw=1.2, label=f"{method} garment")
             ax.plot(range(len(rows)), rows["body_error_mm"], color=colour, lw=1.0, ls="--", label=f"{method} body")
     return _per_split_figure(fig, axes, splits, "mm", legend_size=7)
+
+
+def training_plot(curves: dict[str, pd.DataFrame], title: str) -> str:
+    """Each loss over the training steps on a log y axis (one training stage); returns a PNG data URI.
+
+    Args:
+        curves: loss name -> its `step` and `<loss>` columns (smaga.report.training.read_curve).
+    """
+    fig, ax = plt.subplots(figsize=(4.8, 2.8))
+    fig.suptitle(title, fontsize=10)
+    for loss, curve in curves.items():
+        ax.plot(curve["step"], curve[loss], lw=1.2, label=loss)
+    ax.set_yscale("log")
+    ax.set_xlabel("step", fontsize=8)
+    ax.set_ylabel("loss", fontsize=8)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return figure_uri(fig)
+
+
+def pgi_plot(bars: dict[str, float]) -> str:
+    """PGI's scores at the canonical frame as horizontal bars in [0, 1] (label -> value); returns a PNG data URI."""
+    fig, ax = plt.subplots(figsize=(4.8, 0.5 + 0.4 * len(bars)))
+    fig.suptitle("PGI at the canonical frame", fontsize=10)
+    labels = list(bars)[::-1]
+    ax.barh(labels, [bars[k] for k in labels], color="C0")
+    for y, k in enumerate(labels):
+        ax.text(min(bars[k], 1.0) + 0.01, y, f"{bars[k]:.3f}", va="center", fontsize=8)
+    ax.set_xlim(0.0, 1.15)
+    ax.tick_params(labelsize=8)
+    fig.tight_layout()
+    return figure_uri(fig)

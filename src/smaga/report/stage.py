@@ -1,7 +1,9 @@
 """`smaga report`: one self-contained `<root>/reports/index.html` comparing the evaluated methods.
 
 Reads `reports/metrics/<subject>/<method>.{json,frames.csv,geometry.csv}` (written by `smaga evaluate`), the
-compare split's renders and the prepared subject; inlines every image, plot and animation as a `data:` URI.
+compare split's renders and the prepared subject; the training stages' DVCLive logs (smaga.report.training) and
+the canonical Gaussians (smaga.report.canonical) where they exist. Inlines every image, plot and animation as a
+`data:` URI; every figure is captioned with the commit and params hash (smaga.report.provenance).
 The methods and their order are `evaluate.methods` (the first is the proposed one, the second its baseline).
 """
 
@@ -19,8 +21,9 @@ from smaga.errors import SmagaError
 from smaga.evaluate import MethodRenders
 from smaga.io.atomic import write_text
 from smaga.io.subject import SPLITS, PreparedSubject
-from smaga.report import media, paper, plots
+from smaga.report import canonical, media, paper, plots, provenance, training
 from smaga.report.config import ReportConfig
+from smaga.report.headline import write_headline
 
 # (metrics JSON key, label, True when higher is better)
 METRICS = [
@@ -158,19 +161,22 @@ def subject_section(cfg: SmagaConfig, name: str) -> dict:
         "geometry_plot": plots.geometry_plot(geometry, splits) if geometry else None,
         "comparison": comparison(subject, renders, cfg.report),
         "videos": videos(subject, renders, cfg.report, subject.fps()),
+        "training": training.training_section(cfg, name),
+        "canonical": canonical.canonical_section(cfg, name),
         "protocol": json.dumps(proto, indent=1),
         "absent": {"geometry": proto.get("geometry") == "no ground truth", "splits": proto.get("splits_absent", [])},
     }
 
 
-def render_page(sections: list[dict], ablations: bool) -> str:
+def render_page(sections: list[dict], ablations: bool, origin: str) -> str:
+    """The page; `origin` is the provenance line (commit and params hash) of the header and every figure."""
     env = jinja2.Environment(
         loader=jinja2.FileSystemLoader(Path(__file__).parent / "templates"),
         autoescape=True, undefined=jinja2.StrictUndefined, keep_trailing_newline=True,
     )
     return env.get_template("index.html.j2").render(
         sections=sections, ablations=ablations, paper_main=paper.MAIN_RESULTS,
-        spike_reduction=f"{100 * paper.SPIKE_REDUCTION:.1f} %",
+        spike_reduction=f"{100 * paper.SPIKE_REDUCTION:.1f} %", provenance=origin,
     )
 
 
@@ -178,4 +184,6 @@ def run(cfg: SmagaConfig) -> None:
     names = list(cfg.report.subjects) or [cfg.subject.name]
     sections = [subject_section(cfg, n) for n in names]
     ablations = (cfg.paths.reports() / "ablations" / "index.html").is_file()
-    write_text(cfg.paths.reports() / "index.html", render_page(sections, ablations))
+    page = render_page(sections, ablations, provenance.provenance(cfg))
+    write_text(cfg.paths.reports() / "index.html", page)
+    write_headline(cfg.paths, cfg.subject.name, list(cfg.evaluate.methods))

@@ -18,15 +18,17 @@ KINDS = ("solid", "stripes", "checker")
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    """[..., C] sRGB in [0, 1] -> linear light (IEC 61966-2-1)."""
-    c = np.clip(c, 0.0, 1.0)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+    """[..., C] sRGB in [0, 1] -> linear light (IEC 61966-2-1, colour-science's sRGB EOTF)."""
+    import colour  # imported on first use: it takes over a second to import
+
+    return colour.models.eotf_sRGB(np.clip(c, 0.0, 1.0))
 
 
 def linear_to_srgb(c: np.ndarray) -> np.ndarray:
-    """[..., C] linear light in [0, 1] -> sRGB (IEC 61966-2-1)."""
-    c = np.clip(c, 0.0, 1.0)
-    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
+    """[..., C] linear light in [0, 1] -> sRGB (IEC 61966-2-1, colour-science's inverse sRGB EOTF)."""
+    import colour
+
+    return colour.models.eotf_inverse_sRGB(np.clip(c, 0.0, 1.0))
 
 
 def _soft_square(x: np.ndarray, softness: float) -> np.ndarray:

@@ -14,14 +14,31 @@ from typing import Any
 
 import numpy as np
 import torch
+from tqdm import tqdm
 
 from smaga.errors import SmagaError
 from smaga.io.images import write_image
-from smaga.io.subject import SPLITS, PreparedSubject
+from smaga.io.subject import SPLITS, Camera, PreparedSubject, Sequence
 from smaga.smad.data import camera_tensors, clip_of
 from smaga.smad.render_nodes import render_frames
 from smaga.smad.rollout import rollout_sequence
 from smaga.smad.simulator import Smad
+
+
+def _render_sequence(sim: Smad, subject: PreparedSubject, seq: Sequence, cams: dict[str, Camera], split_name: str,
+                     cameras: list[str], dest: Path, render_cfg: Any, device: str) -> list[np.ndarray]:
+    """Roll one sequence out, write its renders under dest/<split>/<cam>/; returns its listed frames' centres."""
+    clip = clip_of(subject, seq, device)
+    frames = rollout_sequence(sim, clip.drv)
+    picked = [frames[t - clip.first] for t in clip.outputs]
+    vm, K, w, h = camera_tensors(cams, cameras, clip.outputs, device)
+    images = render_frames(picked, vm, K, w, h, render_cfg).clamp(0, 1).cpu().numpy()
+    for k, t in enumerate(clip.outputs):
+        for c, cam in enumerate(cameras):
+            folder = dest / split_name / cam
+            folder.mkdir(parents=True, exist_ok=True)
+            write_image(folder / f"{t:05d}.png", images[k, c])
+    return [g.means.cpu().numpy() for g in picked]
 
 
 @torch.no_grad()
@@ -40,18 +57,11 @@ def render_splits(sim: Smad, subject: PreparedSubject, dest: Path, render_cfg: A
             raise SmagaError(f"{subject.root / 'cameras.json'}: camera '{missing[0]}' (split {name} of splits.json) "
                              "is missing")
         centres = []
-        for seq in split.sequences:
-            clip = clip_of(subject, seq, device)
-            frames = rollout_sequence(sim, clip.drv)
-            picked = [frames[t - clip.first] for t in clip.outputs]
-            vm, K, w, h = camera_tensors(cams, split.cameras, clip.outputs, device)
-            images = render_frames(picked, vm, K, w, h, render_cfg).clamp(0, 1).cpu().numpy()
-            for k, t in enumerate(clip.outputs):
-                for c, cam in enumerate(split.cameras):
-                    folder = dest / name / cam
-                    folder.mkdir(parents=True, exist_ok=True)
-                    write_image(folder / f"{t:05d}.png", images[k, c])
-            centres += [g.means.cpu().numpy() for g in picked]
+        total = sum(len(seq.frames) for seq in split.sequences)
+        with tqdm(total=total, desc=f"render smad: {name}", unit="frame", mininterval=5.0) as bar:
+            for seq in split.sequences:
+                centres += _render_sequence(sim, subject, seq, cams, name, split.cameras, dest, render_cfg, device)
+                bar.update(len(seq.frames))
         (dest / name).mkdir(parents=True, exist_ok=True)
         np.save(dest / name / "centres.npy", np.stack(centres).astype(np.float32))
         counts[name] = len(centres)

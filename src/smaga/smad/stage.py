@@ -1,10 +1,11 @@
 """`smaga train-smad`: train the SMAD deformer of a subject, then render every split from its rest start.
 
 Reads  <root>/data/prepared/<subject>/ and <root>/data/graph/<subject>/graph.npz
-Writes <root>/models/<method>/<subject>/{model.pt, checkpoint.pt, summary.json, live/}
+Writes <root>/models/<method>/<subject>/{model.pt, checkpoint.pt}          (DVC's cache)
        <root>/data/renders/<subject>/<method>/<split>/...   (smaga.smad.splits)
-both published in one step after training and rendering (smaga.io.outputs); the resume state of an unfinished
-run lives in <root>/models/<method>/.<subject>.work-<fingerprint>/.
+       <root>/reports/stages/<method>/<subject>/{summary.json, dvclive/}  (git: metrics and training curves)
+all published in one step after training and rendering (smaga.io.outputs); the resume state of an unfinished
+run (checkpoint and log) lives in <root>/models/<method>/.<subject>.work-<fingerprint>/.
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ from omegaconf import OmegaConf
 from smaga.config import SmagaConfig
 from smaga.graph import graph_path, load_graph
 from smaga.io.digest import content_digest
-from smaga.io.outputs import CHECKPOINT, STATE, StageOutputs, save_torch, stage_outputs
+from smaga.io.outputs import CHECKPOINT, LOG, STATE, StageOutputs, save_torch, stage_outputs
 from smaga.io.subject import PreparedSubject
 from smaga.smad.data import build_model
 from smaga.smad.simulator import Smad
@@ -48,7 +49,10 @@ def save_model(path: Path, sim: Smad, cfg: SmagaConfig) -> None:
 def run(cfg: SmagaConfig) -> None:
     cfg.smad.check()  # again: a config built in code (dataclasses.replace, the tests) skips validate
     method, name = cfg.smad.method, cfg.subject.name
-    with stage_outputs("train-smad", cfg.paths.models(method, name), cfg.paths.renders(method, name)) as outs:
+    report = cfg.paths.stage_report(method, name)
+    report.parent.mkdir(parents=True, exist_ok=True)
+    with stage_outputs("train-smad", cfg.paths.models(method, name), cfg.paths.renders(method, name),
+                       report) as outs:
         _train_and_render(cfg, outs)
 
 
@@ -64,12 +68,12 @@ def _train_and_render(cfg: SmagaConfig, outs: StageOutputs) -> None:
     fp = fingerprint(cfg, [gpath, subject.root])
     work = outs.work(fp)
     trainer = Trainer(cfg.smad, sim, clips, cfg.seed, cfg.render, fp)
-    fit(trainer, work, work / "live")
+    fit(trainer, work, work / LOG)
     train_s = time.perf_counter() - start
-    with outs.publish() as (model_dir, renders):
+    with outs.publish() as (model_dir, renders, report):
         save_model(model_dir / "model.pt", sim, cfg)
         shutil.copyfile(work / STATE / CHECKPOINT, model_dir / CHECKPOINT)
-        shutil.copytree(work / "live", model_dir / "live")
+        shutil.copytree(work / LOG, report / LOG)
         counts = render_splits(sim, subject, renders, cfg.render, device)
         tail = trainer.recent  # in the checkpoint: a resumed run averages what the uninterrupted one would
         summary = {
@@ -80,4 +84,4 @@ def _train_and_render(cfg: SmagaConfig, outs: StageOutputs) -> None:
             "rendered_frames": counts,
             "final_losses": {k: float(np.mean([h[k] for h in tail if k in h])) for k in (tail[-1] if tail else {})},
         }
-        (model_dir / "summary.json").write_text(json.dumps(summary, indent=1))
+        (report / "summary.json").write_text(json.dumps(summary, indent=1))

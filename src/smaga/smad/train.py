@@ -236,6 +236,8 @@ def fit(trainer: Trainer, work: Path, live_dir: Path | None, stop_after: int | N
             restore_log(work, live_dir)
         else:
             shutil.rmtree(live_dir, ignore_errors=True)
+        # the stage's dvc.yaml entry declares the log's metrics and plots (DVCLive in a pipeline): dvcyaml=True
+        # would rewrite the committed dvc.yaml on every run
         live = Live(dir=str(live_dir), dvcyaml=False, save_dvc_exp=False, resume=resumed)
     end = t.iterations if stop_after is None else min(t.iterations, trainer.iteration + stop_after)
     history = []

@@ -2,14 +2,17 @@
 
 Reads  <root>/data/prepared/<subject>/poses.npz   (joint names and rest joints), meta.json (SMPL's shape)
 Writes <root>/data/template/<subject>/template.npz (smaga.template.body) and fit.json (the fit's report)
+       <root>/reports/stages/template/<subject>/summary.json (the fit's figures and the stage's time)
 """
 
 from __future__ import annotations
 
 import json
+import time
 
 from smaga.config import SmagaConfig
 from smaga.io.atomic import atomic_dir
+from smaga.io.outputs import write_summary
 from smaga.io.subject import PreparedSubject
 from smaga.template.anny_fit import fit_anny
 from smaga.template.body import save_template, template_file
@@ -27,6 +30,7 @@ def source_of(cfg: TemplateConfig, joint_names: list[str]) -> str:
 
 
 def run(cfg: SmagaConfig) -> None:
+    start = time.perf_counter()
     c = cfg.template
     c.check()
     subject = PreparedSubject(cfg.paths.prepared(cfg.subject.name))
@@ -38,5 +42,8 @@ def run(cfg: SmagaConfig) -> None:
     with atomic_dir(cfg.paths.template(cfg.subject.name)) as tmp:
         save_template(template_file(tmp), template)
         (tmp / "fit.json").write_text(json.dumps(report, indent=1))
+    numeric = {k: v for k, v in report.items() if isinstance(v, (int, float)) and not isinstance(v, bool)}
+    write_summary(cfg.paths.stage_report("template", cfg.subject.name),
+                  {**numeric, "seconds": round(time.perf_counter() - start, 1)})
     print(f"smaga template: {report['source']}, joint error rms "
           f"{report['joint_error_rms_mm']:.2f} mm, max {report['joint_error_max_mm']:.2f} mm")
