@@ -8,7 +8,7 @@ PYTEST_ARGS ?=
 # pytest-xdist processes for `make test` (1: serial, in one process; auto: one per core)
 TEST_WORKERS ?= 2
 
-.PHONY: help setup constraints browser run ablations presets test test-slow params check-params clean-outputs
+.PHONY: help setup setup-cuda gpu-check constraints browser run ablations presets test test-slow params check-params clean-outputs
 
 help: ## list the targets
 	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/' | expand -t 18
@@ -19,6 +19,12 @@ $(STAMP): pyproject.toml constraints.txt
 	$(BIN)/pip install -q torch==2.13.0
 	$(BIN)/pip install -q -c constraints.txt -e '.[dev]'
 	touch $(STAMP)
+
+setup-cuda: $(STAMP) ## on a CUDA machine: setup, plus smaga's `cuda` extra (gsplat, built with nvcc on first use)
+	$(BIN)/pip install -q -c constraints.txt -e '.[dev,cuda]'
+
+gpu-check: ## on a CUDA machine: setup-cuda, the GPU tests, the cuda bench and the tiny pipeline (scripts/gpu_check.sh)
+	scripts/gpu_check.sh
 
 constraints: ## re-pin constraints.txt to the versions installed in .venv (after changing pyproject.toml)
 	{ sed -n '1,/^# Regenerate/p' constraints.txt; $(BIN)/pip freeze --exclude-editable | grep -v '^torch=='; } > constraints.txt.tmp
@@ -35,6 +41,13 @@ ablations: setup ## the paper's ablation tables: one cached DVC stage per row, t
 
 presets: setup ## every preset of presets.subjects through the pipeline, then reports/presets/ (after make run)
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc repro pipelines/presets/dvc.yaml
+
+plots: setup ## `dvc plots show` as reports/plots/index.html, drawn with no network (Vega inline, smaga.report.dvc_plots)
+	$(BIN)/python -m smaga.report.dvc_plots build/dvc_plots.html
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc plots show --html-template build/dvc_plots.html -o reports/plots
+
+exps: setup ## `dvc exp show`: one row of headline figures (reports/headline.json) and the settings per experiment
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc exp show --no-pager --drop '.*' --keep '^(Experiment|Created|headline\..*|smad\.tau_v|profile\.name)$$'
 
 # --dist loadfile keeps each test file on one worker, in order: a module's tests share its fixtures' state
 test: setup ## the test suite (slow tests excluded), in TEST_WORKERS processes

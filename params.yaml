@@ -1,6 +1,6 @@
 seed: 0
 device: cpu
-threads: 2
+threads: 0
 paths:
   root: .
 profile:

@@ -23,7 +23,8 @@ defaults:
 
 seed: 0
 device: cpu
-threads: 2
+# torch threads: 0 = the CPUs this job may use (SLURM_CPUS_PER_TASK, else the affinity mask); N = exactly N
+threads: 0
 
 hydra:
   run:

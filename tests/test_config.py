@@ -71,7 +71,7 @@ BAD_VALUES = [
     ("report.anim_fps=0", "report.anim_fps"),
     ("ablations.row=Z9", "ablations.row"),
     ("ablations.rows.C1.paper_nodes=0", "ablations.rows.C1.paper_nodes"),
-    ("threads=0", "threads"),
+    ("threads=-1", "threads"),
 ]
 
 

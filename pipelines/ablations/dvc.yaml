@@ -41,6 +41,10 @@ stages:
         - render
       outs:
         - ${paths.root}/data/ablations/${subject.name}/${key}
+      # outside the row's folder: DVC refuses a metrics file inside another output
+      metrics:
+        - ${paths.root}/reports/ablation-metrics/${subject.name}/${key}.json:
+            cache: false
   ablation-tables:
     wdir: ../..
     cmd: smaga ablation-tables --params params.yaml
@@ -63,3 +67,6 @@ stages:
       - evaluate.splits
     outs:
       - ${paths.root}/reports/ablations
+    metrics:
+      - ${paths.root}/reports/ablation-metrics/${subject.name}/verdicts.json:
+          cache: false

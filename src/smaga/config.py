@@ -43,7 +43,7 @@ class ProfileConfig:
 class SmagaConfig:
     seed: int = 0  # every random choice of every stage derives from this
     device: str = "cpu"  # torch device of the training stages; CPU is the default everywhere
-    threads: int = 2  # torch intra-op threads (the C++ rasterizer is deterministic for a fixed count)
+    threads: int = 0  # torch intra-op threads; 0 = the CPUs the job may use (smaga.runtime.resolve_threads)
     paths: PathsConfig = field(default_factory=PathsConfig)
     profile: ProfileConfig = field(default_factory=ProfileConfig)
     subject: SubjectConfig = field(default_factory=SubjectConfig)
@@ -106,8 +106,8 @@ def validate(cfg: DictConfig | dict[str, Any], source: str = "config") -> SmagaC
 
 def check_groups(cfg: SmagaConfig, source: str = "config") -> None:
     """Run `check()` of every group of cfg whose dataclass has one; ConfigError (one line, naming the key)."""
-    if cfg.threads < 1:
-        raise ConfigError(f"{source}: key 'threads': {cfg.threads} < 1")
+    if cfg.threads < 0:
+        raise ConfigError(f"{source}: key 'threads': {cfg.threads} < 0 (0 = the CPUs the job may use)")
     if Path(cfg.paths.root).exists() and not Path(cfg.paths.root).is_dir():
         raise ConfigError(f"{source}: key 'paths.root': {cfg.paths.root} is a file, not a folder for the outputs")
     for f in fields(cfg):

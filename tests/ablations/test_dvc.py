@@ -15,20 +15,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from tests.ablations.conftest import TINY, populate
+from tests.ablations.conftest import TINY, dvc_metrics, populate, stage_blocks
 from tests.helpers import REPO, sh_ok, stages_ran
 
 ROWS = ("A4", "C0")
-
-
-
-
-def stage_blocks() -> dict:
-    """The ablation stages of pipelines/ablations/dvc.yaml, re-rooted (no wdir) for a repo of their own."""
-    stages = yaml.safe_load((REPO / "pipelines" / "ablations" / "dvc.yaml").read_text())["stages"]
-    stages["ablate"]["do"].pop("wdir")
-    stages["ablation-tables"].pop("wdir")
-    return stages
 
 
 @pytest.fixture()
@@ -73,3 +63,25 @@ def test_rows_are_cached_and_rerun_alone(repo):
     assert stages_ran(again) == {"ablate@C0"}, again[-2000:]
     row = yaml.safe_load((dest / "data" / "ablations" / "ball" / "C0" / "row.json").read_text())
     assert row["smad"]["bone_sigma"] == 0.12
+
+
+SWEEP = ("A4", "C0")
+
+
+@pytest.mark.slow  # two tiny rows in submitit jobs, then DVC: about 2 min on a quiet 2-core machine
+def test_a_sweep_lands_in_dvc_after_the_documented_commit(repo):
+    """docs/ablations.md, "On a cluster": the sweep writes each row where its stage expects it, `dvc commit` of
+    those stages records them, and then nothing reruns them; `dvc metrics show` lists each row's metrics."""
+    dest, env = repo
+    dvc = [sys.executable, "-m", "dvc"]
+    sweep = sh_ok([sys.executable, "-m", "smaga.cli", "ablate", "-m", "hydra/launcher=submitit_local", *TINY,
+                   "hydra.launcher.timeout_min=10", f"ablations.row={','.join(SWEEP)}"], dest, env)
+    assert list((dest / "multirun" / ".submitit").glob("*/*_result.pkl")), sweep[-2000:]  # through submitit
+    stages = [f"ablate@{r}" for r in SWEEP]
+    assert all(s in sh_ok([*dvc, "status", *stages], dest, env) for s in stages)  # not yet recorded
+    sh_ok([*dvc, "commit", "-f", *[f"dvc.yaml:{s}" for s in stages]], dest, env)
+    assert "up to date" in sh_ok([*dvc, "status", *stages], dest, env)
+    assert stages_ran(sh_ok([*dvc, "repro", "--glob", "ablate@*"], dest, env)) == set()  # nothing reruns
+    data = dvc_metrics(dest, env)
+    assert set(data) == {f"reports/ablation-metrics/ball/{r}.json" for r in SWEEP}, data
+    assert data["reports/ablation-metrics/ball/A4.json"]["test_pose"]["psnr"] > 0

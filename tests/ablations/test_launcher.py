@@ -46,7 +46,7 @@ def test_slurm_launcher_config_composes():
         cfg = compose("config", overrides=["hydra/launcher=ablation_slurm"], return_hydra_config=True)
     launcher = cfg.hydra.launcher
     assert launcher["_target_"].endswith("SlurmLauncher") and launcher.gpus_per_node == 1
-    assert launcher.max_num_timeout == 0
+    assert launcher.max_num_timeout == 3  # a requeued row resumes (tests/ablations/test_resume.py)
 
 
 @pytest.mark.slow

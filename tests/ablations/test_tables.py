@@ -7,17 +7,24 @@ per row), chosen so that some orderings hold and some fail; test_stage.py runs r
 from __future__ import annotations
 
 import json
+import os
 import re
+import sys
+from pathlib import Path
 
 import pandas as pd
 import pytest
+import yaml
 
-from smaga.ablations.rows import all_rows, method_name
-from smaga.ablations.stage import row_metrics, workspace
+from smaga.ablations.rows import all_rows
+from smaga.ablations.stage import row_metrics, row_summary
+from smaga.ablations.tables import verdict_metrics
+from smaga.config import to_yaml
 from smaga.stages import run_stage
 from smaga.errors import SmagaError
 from smaga.report import paper
-from tests.ablations.conftest import tiny_cfg
+from tests.ablations.conftest import dvc_metrics, stage_blocks, tiny_cfg
+from tests.helpers import sh_ok
 
 # test_pose PSNR per row: A monotone, B0 not the worst (B2 is), C peaks inside (at C4 = A4)
 PSNR = {"A0": 20.0, "A1": 21.0, "A2": 22.0, "A3": 23.0, "A4": 24.0, "B0": 21.5, "B1": 22.5, "B2": 21.0, "B3": 23.5,
@@ -31,7 +38,7 @@ def write_row(cfg, rows: dict, name: str, psnr: float, ood: float) -> None:
          "ood": {"psnr": ood, "ssim": 0.7}, "protocol": {}}
     row_metrics(cfg, name).parent.mkdir(parents=True, exist_ok=True)
     row_metrics(cfg, name).write_text(json.dumps(m))
-    summary = workspace(cfg, name) / "models" / method_name(name) / cfg.subject.name / "summary.json"
+    summary = row_summary(cfg, name)
     summary.parent.mkdir(parents=True)
     summary.write_text(json.dumps({"nodes": rows[name].graph.n_nodes - 1}))
 
@@ -75,6 +82,23 @@ def test_verdicts_follow_the_numbers(tables):
         "GNN deformer better than MLP out of distribution (OOD PSNR)": False,
         "full model": True,
     }
+
+
+def test_dvc_metrics_show_lists_the_verdicts(tables):
+    """The tables stage's metrics block (pipelines/ablations/dvc.yaml) names the file the stage wrote, outside
+    its reports/ablations output, and real DVC reads it."""
+    cfg, _, out = tables
+    root = out.parent.parent
+    env = dict(os.environ, DVC_NO_ANALYTICS="1")
+    (root / "params.yaml").write_text(to_yaml(tiny_cfg(Path("."))))
+    (root / "dvc.yaml").write_text(yaml.safe_dump({"stages": {"ablation-tables": stage_blocks()["ablation-tables"]}}))
+    sh_ok(["git", "init", "-q"], root, env)
+    sh_ok([sys.executable, "-m", "dvc", "init", "-q"], root, env)
+    data = dvc_metrics(root, env)
+    assert list(data) == ["reports/ablation-metrics/ball/verdicts.json"], data
+    verdicts = json.loads((out / "verdicts.json").read_text())
+    assert data["reports/ablation-metrics/ball/verdicts.json"] == verdict_metrics(verdicts)
+    assert data["reports/ablation-metrics/ball/verdicts.json"]["held"] == 4
 
 
 def test_page_is_self_contained(tables):

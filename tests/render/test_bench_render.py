@@ -4,12 +4,16 @@ from __future__ import annotations
 
 import json
 
+import pytest
+import torch
+
 from smaga.bench.cli import main
+from smaga.errors import SmagaError
 
 
 def test_bench_json_tiny(cpp_ext, capsys):
     main(["render", "--n", "300", "--sizes", "32", "--repeats", "2", "--torch-repeats", "1", "--threads", "2",
-          "--json"])  # fmt: skip
+          "--device", "cpu", "--json"])  # fmt: skip
     cells = json.loads(capsys.readouterr().out)
     assert len(cells) == 1
     cell = cells[0]
@@ -17,5 +21,13 @@ def test_bench_json_tiny(cpp_ext, capsys):
                 "pixel_gaussian_pairs_per_s", "peak_rss_mb", "one_thread_median_ms", "speedup_vs_one_thread"):  # fmt: skip
         assert key in cell, key
     assert cell["backend"] == "cpp" and cell["n"] == 300 and cell["size"] == 32
+    assert cell["device"] == "cpu" and cell["reference_backend"] == "torch" and cell["peak_device_mb"] == 0
     assert cell["max_rel_grad_diff"] < 1e-5 and cell["max_abs_image_diff"] < 1e-5
     assert cell["pixel_gaussian_pairs_per_s"] > 0 and cell["peak_rss_mb"] > 0
+
+
+@pytest.mark.skipif(torch.cuda.is_available(), reason="a CUDA device is present: tests/gpu runs the cuda bench")
+def test_bench_on_cuda_without_a_device_is_one_line():
+    with pytest.raises(SmagaError, match="--device cuda: this torch build sees no CUDA device") as err:
+        main(["render", "--n", "300", "--sizes", "32", "--device", "cuda"])
+    assert "\n" not in str(err.value)

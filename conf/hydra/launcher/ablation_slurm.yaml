@@ -10,5 +10,6 @@ cpus_per_task: 8
 gpus_per_node: 1
 tasks_per_node: 1
 mem_gb: 64
-# a timed-out row restarts from scratch (its workspace is written atomically), so never resubmit it blindly
-max_num_timeout: 0
+# a timed-out row is requeued (the same command) and resumes from train-smad's last checkpoint, kept in
+# data/ablations/<subject>/.<row>.work-resume/ (smaga.ablations.stage); three tries, then it fails
+max_num_timeout: 3

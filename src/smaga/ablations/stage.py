@@ -4,21 +4,31 @@ Reads  <root>/data/prepared/<subject>/            (synth / extract)
        <root>/data/canonical/<subject>/gaussians.ply   (distill, the PGI output)
 Writes <root>/data/ablations/<subject>/<row>/     the row's own workspace, one DVC output per row:
          data/graph/<subject>/graph.npz              the row's graph (table C rows change its node count)
-         models/ablate_<row>/<subject>/              SMAD checkpoint, summary.json, DVCLive log
+         models/ablate_<row>/<subject>/              SMAD model and checkpoint
+         reports/stages/ablate_<row>/<subject>/      train-smad's summary.json and DVCLive log (and graph's)
          data/renders/<subject>/ablate_<row>/        renders of every split
          reports/metrics/<subject>/ablate_<row>.json {split: {metric: value}, "protocol": {...}}
          row.json                                    the row's overrides, node count, iterations, seconds
+       <root>/reports/ablation-metrics/<subject>/<row>.json   the row's metrics by split (a DVC metrics file:
+                                                   it may not lie inside the workspace, another DVC output)
 
 Why a workspace per row: the graph stage writes one graph per subject, and the node-count rows need their own.
 Running the unchanged graph / train-smad / evaluate stages with `paths.root` pointed at the row's folder (the
 shared inputs linked in for the run, unlinked before the folder is published) keeps every row isolated and
 cached on its own, and runs exactly the code the main pipeline runs.
+
+The workspace is built in `.<row>.work-resume/` beside it and renamed into place once complete. That folder is
+kept when a run is killed, so a rerun of the same command (a resubmitted or requeued job, `dvc repro`) finds
+train-smad's resume state in it and continues from the last checkpoint instead of starting over.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import shutil
+import sys
 import time
 from pathlib import Path
 
@@ -27,7 +37,8 @@ from omegaconf import OmegaConf
 from smaga.ablations.rows import method_name, row_config, row_overrides
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
-from smaga.io.atomic import atomic_dir
+from smaga.io.atomic import atomic_file, recover
+from smaga.io.lock import exclusive
 from smaga.paths import PathsConfig
 from smaga.stages import run_stage
 
@@ -42,6 +53,29 @@ def workspace(cfg: SmagaConfig, row: str) -> Path:
 def row_metrics(cfg: SmagaConfig, row: str) -> Path:
     """The metrics JSON of a row inside its workspace."""
     return workspace(cfg, row) / "reports" / "metrics" / cfg.subject.name / f"{method_name(row)}.json"
+
+
+def row_summary(cfg: SmagaConfig, row: str) -> Path:
+    """train-smad's summary.json (node count, iterations) of a row inside its workspace."""
+    paths = PathsConfig(root=str(workspace(cfg, row)))
+    return paths.stage_report(method_name(row), cfg.subject.name) / "summary.json"
+
+
+def metrics_dir(cfg: SmagaConfig) -> Path:
+    """The DVC metrics of the study (each row's, the verdicts): outside every DVC output folder, and outside
+    reports/metrics/<subject>, which the main pipeline's report stage depends on."""
+    return cfg.paths.base / "reports" / "ablation-metrics" / cfg.subject.name
+
+
+def metrics_file(cfg: SmagaConfig, row: str) -> Path:
+    """The row's metrics by split, for `dvc metrics show`."""
+    return metrics_dir(cfg) / f"{row}.json"
+
+
+def resume_dir(cfg: SmagaConfig, row: str) -> Path:
+    """Where a row is built, kept across a kill (the `.*.work-*` name that .gitignore skips)."""
+    path = workspace(cfg, row)
+    return path.with_name(f".{path.name}.work-resume")
 
 
 def _inputs(cfg: SmagaConfig) -> dict[str, Path]:
@@ -61,6 +95,8 @@ def _link_inputs(root: Path, cfg: SmagaConfig, inputs: dict[str, Path]) -> list[
     for kind, src in inputs.items():
         link = getattr(paths, kind)(cfg.subject.name)
         link.parent.mkdir(parents=True, exist_ok=True)
+        if link.is_symlink():  # left by a killed run of this row
+            link.unlink()
         link.symlink_to(src.resolve(), target_is_directory=True)
         links.append(link)
     return links
@@ -76,30 +112,62 @@ def _unlink(links: list[Path], root: Path) -> None:
             parent.rmdir()
 
 
+def _headline(metrics: Path) -> dict:
+    """{split: {metric: number}} of a row's metrics JSON: what `dvc metrics show` lists."""
+    doc = json.loads(metrics.read_text())
+    return {split: {k: v for k, v in values.items() if isinstance(v, (int, float))}
+            for split, values in doc.items() if split != "protocol" and isinstance(values, dict)}
+
+
+def _publish(work: Path, path: Path) -> None:
+    """Replace `path` by the finished `work` folder (the old one set aside first, as smaga.io.atomic does)."""
+    if path.exists():
+        old = path.with_name(f".{path.name}.old-{os.getpid()}")
+        path.rename(old)
+        work.rename(path)
+        shutil.rmtree(old, ignore_errors=True)
+    else:
+        work.rename(path)
+
+
+def _build(cfg: SmagaConfig, name: str, work: Path) -> None:
+    """Run the row's stages in `work` (resuming what a killed run left there), then write its row.json."""
+    rcfg = row_config(cfg, name)
+    wcfg = dataclasses.replace(rcfg, paths=PathsConfig(root=str(work)),
+                               evaluate=dataclasses.replace(rcfg.evaluate, methods=[method_name(name)]))
+    links = _link_inputs(work, cfg, _inputs(cfg))
+    seconds: dict[str, float] = {}
+    try:
+        for verb in ROW_STAGES:
+            start = time.perf_counter()
+            run_stage(verb, wcfg)
+            seconds[verb] = round(time.perf_counter() - start, 1)
+    finally:
+        _unlink(links, work)
+    summary = {
+        "row": name, "method": method_name(name), "about": cfg.ablations.rows[name].about,
+        "overrides": row_overrides(cfg, name), "graph_nodes": rcfg.graph.n_nodes,
+        "iterations": rcfg.smad.train.iterations, "seconds": seconds,
+        "smad": OmegaConf.to_container(OmegaConf.structured(rcfg.smad)),
+    }
+    (work / "row.json").write_text(json.dumps(summary, indent=1) + "\n")
+
+
 def run(cfg: SmagaConfig) -> None:
     name = cfg.ablations.row
     if not name:
         known = ", ".join(cfg.ablations.rows) or "none"
         raise SmagaError(f"ablations.row: empty; name the row to run, e.g. ablations.row=A0 (rows: {known})")
-    rcfg = row_config(cfg, name)
-    inputs = _inputs(cfg)
-    method = method_name(name)
-    seconds: dict[str, float] = {}
-    with atomic_dir(workspace(cfg, name)) as tmp:
-        wcfg = dataclasses.replace(rcfg, paths=PathsConfig(root=str(tmp)),
-                                   evaluate=dataclasses.replace(rcfg.evaluate, methods=[method]))
-        links = _link_inputs(tmp, cfg, inputs)
-        try:
-            for verb in ROW_STAGES:
-                start = time.perf_counter()
-                run_stage(verb, wcfg)
-                seconds[verb] = round(time.perf_counter() - start, 1)
-        finally:
-            _unlink(links, tmp)
-        summary = {
-            "row": name, "method": method, "about": cfg.ablations.rows[name].about,
-            "overrides": row_overrides(cfg, name), "graph_nodes": rcfg.graph.n_nodes,
-            "iterations": rcfg.smad.train.iterations, "seconds": seconds,
-            "smad": OmegaConf.to_container(OmegaConf.structured(rcfg.smad)),
-        }
-        (tmp / "row.json").write_text(json.dumps(summary, indent=1) + "\n")
+    row_config(cfg, name)  # a bad row fails before anything is written
+    _inputs(cfg)
+    path, work = workspace(cfg, name), resume_dir(cfg, name)
+    with exclusive(path, "ablate"):
+        recover(path)  # a run killed between the two renames of _publish
+        if work.is_dir():
+            print(f"smaga ablate: row {name} resumes from {work}", file=sys.stderr)
+        work.mkdir(parents=True, exist_ok=True)
+        _build(cfg, name, work)
+        metrics = work / row_metrics(cfg, name).relative_to(path)
+        with atomic_file(metrics_file(cfg, name)) as tmp:
+            tmp.write_text(json.dumps(_headline(metrics), indent=1) + "\n")
+        _publish(work, path)

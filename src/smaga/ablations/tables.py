@@ -6,6 +6,7 @@ Writes <root>/reports/ablations/
                                                 per split for extrapolation) and the paper's numbers beside them
          verdicts.json                          [{table, claim, held, detail}]
          index.html                             self-contained page (linked from reports/index.html)
+       <root>/reports/ablation-metrics/<subject>/verdicts.json   {held, of, <table>: {claim: held}} (DVC metrics)
 
 Which row goes in which table follows from its name: A<k> components, B<k> velocity window, C<k> node count,
 MLP the autoregressive MLP deformer. The full model A4 also fills the paper's B4, C4 and the GNN line.
@@ -21,11 +22,11 @@ from pathlib import Path
 import pandas as pd
 
 from smaga.ablations import verdicts as vd
-from smaga.ablations.rows import FULL_ROW, PAPER_FULL_NODES, all_rows, method_name
-from smaga.ablations.stage import row_metrics, workspace
+from smaga.ablations.rows import FULL_ROW, PAPER_FULL_NODES, all_rows
+from smaga.ablations.stage import metrics_dir, row_metrics, row_summary, workspace
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
-from smaga.io.atomic import atomic_dir
+from smaga.io.atomic import atomic_dir, atomic_file
 from smaga.report import PAPER_ABLATIONS, PAPER_PSNR_BY_SPLIT
 
 MLP_ROW = "MLP"
@@ -82,8 +83,7 @@ def load_row(cfg: SmagaConfig, name: str) -> RowResult:
         raise SmagaError(f"{path}: no metrics for row {name} (run `dvc repro ablate@{name}`)")
     try:
         metrics = json.loads(path.read_text())
-        summary = json.loads((workspace(cfg, name) / "models" / method_name(name) / cfg.subject.name
-                              / "summary.json").read_text())
+        summary = json.loads(row_summary(cfg, name).read_text())
     except (OSError, json.JSONDecodeError) as err:
         raise SmagaError(f"{workspace(cfg, name)}: unreadable row output ({err})") from None
     row = cfg.ablations.rows[name]
@@ -161,4 +161,14 @@ def run(cfg: SmagaConfig) -> None:
             table.to_csv(tmp / f"{name}.csv", index=False, float_format="%.6g")
         (tmp / "verdicts.json").write_text(json.dumps(verdicts, indent=1) + "\n")
         (tmp / "index.html").write_text(render_page(cfg, tables, verdicts, configs))
+    with atomic_file(metrics_dir(cfg) / "verdicts.json") as tmp:
+        tmp.write_text(json.dumps(verdict_metrics(verdicts), indent=1) + "\n")
+
+
+def verdict_metrics(verdicts: list[dict]) -> dict:
+    """The verdicts as `dvc metrics show` lists them: how many held, and each claim's outcome by table."""
+    out: dict = {"held": sum(bool(v["held"]) for v in verdicts), "of": len(verdicts)}
+    for v in verdicts:
+        out.setdefault(v["table"], {})[v["claim"]] = bool(v["held"])
+    return out
 

@@ -1,4 +1,5 @@
-"""`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--torch-repeats R] [--threads T] [--seed S]`.
+"""`smaga bench render [--json] [--n ...] [--sizes ...] [--repeats R] [--torch-repeats R] [--threads T] [--seed S]
+[--device cpu|cuda]`.
 
 Benchmarks of smaga's hot kernels: the time a piece of the product takes and what it costs in memory, on a
 fixed workload. The research probes that score a trained model against the ground truth are experiments
@@ -25,6 +26,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--torch-repeats", type=int, default=3, help="timed steps of the slow pure-torch baseline")
     r.add_argument("--threads", type=int, default=2, help="torch intra-op threads")
     r.add_argument("--seed", type=int, default=0, help="scene seed")
+    r.add_argument("--device", choices=("cpu", "cuda"), default="cpu",
+                   help="cpu: the C++ rasterizer against pure torch; cuda: gsplat against the C++ rasterizer")
     r.add_argument("--json", action="store_true", help="print one JSON list instead of a table")
     return p
 
@@ -32,15 +35,22 @@ def _parser() -> argparse.ArgumentParser:
 def render(args: argparse.Namespace) -> None:
     if min(args.n) <= 0 or min(args.sizes) <= 0 or args.repeats <= 0 or args.torch_repeats <= 0 or args.threads <= 0:
         raise SmagaError("bench render: --n, --sizes, --repeats, --torch-repeats and --threads must be positive")
+    if args.device == "cuda":
+        import torch
+
+        if not torch.cuda.is_available():
+            raise SmagaError(f"bench render --device cuda: this torch build sees no CUDA device (torch "
+                             f"{torch.__version__}); use --device cpu, or run on a GPU machine")
     from smaga.bench.render import run_cell
 
     cells = []
     for n in args.n:
         for size in args.sizes:
-            cell = run_cell(n, size, args.threads, args.repeats, args.torch_repeats, args.seed)
+            cell = run_cell(n, size, args.threads, args.repeats, args.torch_repeats, args.seed, args.device)
             cells.append(cell)
             if not args.json:
-                print(f"N={n:>6} {size:>4}^2  cpp {cell['median_ms']:8.1f} ms  torch {cell['torch_median_ms']:9.1f} ms"
+                print(f"N={n:>6} {size:>4}^2  {cell['backend']} {cell['median_ms']:8.1f} ms  "
+                      f"{cell['reference_backend']} {cell['torch_median_ms']:9.1f} ms"
                       f"  x{cell['speedup_vs_torch']:<6} img {cell['max_abs_image_diff']:.1e}"
                       f"  grad {cell['max_rel_grad_diff']:.1e}  rss {cell['peak_rss_mb']:.0f} MB", flush=True)
     if args.json:

@@ -150,7 +150,8 @@ def _render_cpu(means, quats, scales, covars, opacities, colors, viewmats, Ks, w
 
 def _render_gsplat(means, quats, scales, covars, opacities, colors, viewmats, Ks, width, height, bg, sh_degree,
                    cfg) -> RenderOutput:  # fmt: skip
-    """CUDA: gsplat.rasterization in classic mode, packed=False (untested here: no GPU on the dev machine)."""
+    """CUDA: gsplat.rasterization in classic mode, packed=False (checked against the C++ backend by tests/gpu
+    and scripts/gpu_check.sh on a CUDA machine)."""
     from gsplat import rasterization
 
     renders, alphas, meta = rasterization(
