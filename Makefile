@@ -46,8 +46,8 @@ plots: setup ## `dvc plots show` as reports/plots/index.html, drawn with no netw
 	$(BIN)/python -m smaga.report.dvc_plots build/dvc_plots.html
 	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc plots show --html-template build/dvc_plots.html -o reports/plots
 
-exps: setup ## `dvc exp show`: one row of headline figures (reports/headline.json) and the settings per experiment
-	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc exp show --no-pager --drop '.*' --keep '^(Experiment|Created|headline\..*|smad\.tau_v|profile\.name)$$'
+exps: setup ## `dvc exp show`: per experiment, its headline figures (reports/headline.json), stage times, tau_v
+	PATH="$(abspath $(BIN)):$$PATH" $(BIN)/dvc exp show --md --no-pager --drop '.*' --keep '^(Experiment|Created|headline\..*|smad\.tau_v|profile\.name|.*seconds(\.total)?)$$'
 
 # --dist loadfile keeps each test file on one worker, in order: a module's tests share its fixtures' state
 test: setup ## the test suite (slow tests excluded), in TEST_WORKERS processes

@@ -314,17 +314,14 @@ stages:
       - ${paths.root}/data/prepared/${subject.name}
       - ${paths.root}/data/renders/${subject.name}
       - ${paths.root}/reports/metrics/${subject.name}
-      # the training curves, PGI's figures and turntable, the stage times of headline.json (evaluate.methods'
-      # default, as in `plots:` below)
+      # PGI's figures and turntable, and the training curves (evaluate.methods' default, as in `plots:` below;
+      # not the stage summaries, whose timings change when a stage reruns to the same outputs)
       - ${paths.root}/data/canonical/${subject.name}/gaussians.ply
       - ${paths.root}/data/canonical/${subject.name}/pgi_metrics.json
-      - ${paths.root}/reports/stages/prepare/${subject.name}/summary.json
-      - ${paths.root}/reports/stages/template/${subject.name}/summary.json
-      - ${paths.root}/reports/stages/graph/${subject.name}/summary.json
-      - ${paths.root}/reports/stages/nerf4d/${subject.name}
-      - ${paths.root}/reports/stages/smad/${subject.name}
-      - ${paths.root}/reports/stages/smad_c0/${subject.name}
-      - ${paths.root}/reports/stages/lbs/${subject.name}
+      - ${paths.root}/reports/stages/nerf4d/${subject.name}/dvclive/plots/metrics
+      - ${paths.root}/reports/stages/smad/${subject.name}/dvclive/plots/metrics
+      - ${paths.root}/reports/stages/smad_c0/${subject.name}/dvclive/plots/metrics
+      - ${paths.root}/reports/stages/lbs/${subject.name}/dvclive/plots/metrics
     params:
       - subject.name
       - evaluate.methods

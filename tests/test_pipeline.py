@@ -338,7 +338,12 @@ def test_dvc_exp_run_with_a_changed_setting_lists_both_runs_headlines(tiny_repo)
     repo, env = tiny_repo
     sh_ok(["git", "add", "-A"], repo, env)
     sh_ok(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "run"], repo, env)
-    sh_ok([sys.executable, "-m", "dvc", "exp", "run", "-S", "smad.tau_v=3", "-n", "tau3"], repo, env)
+    # DVC composes params.yaml from conf/ with the -S overrides (.dvc/config's hydra section): name the profile
+    out = sh_ok([sys.executable, "-m", "dvc", "exp", "run", "-S", "profile=tiny", "-S", "smad.tau_v=3", "-n", "tau3"],
+                repo, env)
+    # C0 reads the smad group too (its own file overrides tau_v): DVC reruns it, to the same renders, so its
+    # evaluation stays cached
+    assert stages_ran(out) == {"train_smad", "train_c0", "evaluate@smad", "report"}, out[-2000:]
     rows = _dvc_json(repo, env, "exp", "show")
     base = next(r for r in rows if r["rev"] != "workspace")
     runs = [base] + [e["revs"][0] for e in base["experiments"] or []]

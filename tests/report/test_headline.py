@@ -19,21 +19,16 @@ def _workspace(root):
     _write(metrics / "lbs.json", {"test_pose": {"psnr": 21.0, "garment_tracking_mm": math.nan}})
     _write(root / "data" / "canonical" / "s" / "pgi_metrics.json",
            {"coverage_gaussians": 0.6, "precision_gaussians": 0.8, "silhouette_iou": math.nan})
-    stages = root / "reports" / "stages"
-    _write(stages / "nerf4d" / "s" / "summary.json", {"seconds": {"hull": 40.0, "train": 240.0, "total": 300.04}})
-    _write(stages / "graph" / "s" / "summary.json", {"seconds": 1.5})
-    _write(stages / "smad" / "s" / "summary.json", {"train_seconds": 500.0, "total_seconds": 690.0})
-    _write(stages / "lbs" / "s" / "summary.json", {"train_seconds": 250.0, "render_seconds": 50.0})
     return PathsConfig(str(root))
 
 
-def test_headline_takes_test_pose_pgi_and_stage_times_and_leaves_out_what_a_run_lacks(tmp_path):
+def test_headline_takes_test_pose_and_pgi_figures_and_leaves_out_what_a_run_lacks(tmp_path):
     doc = headline(_workspace(tmp_path), "s", ["smad", "smad_c0", "lbs"])["headline"]
     assert doc["smad"] == {"psnr": 22.5, "lpips_proxy": 0.03, "garment_tracking_mm": 101.0}  # not train's, no None
     assert doc["lbs"] == {"psnr": 21.0}  # NaN left out
     assert "smad_c0" not in doc  # no metrics file
     assert doc["pgi"] == {"coverage": 0.6, "precision": 0.8}
-    assert doc["seconds"] == {"nerf4d": 300.0, "graph": 1.5, "smad": 690.0, "lbs": 300.0}
+    assert set(doc) == {"smad", "lbs", "pgi"}  # no stage times: they would make the report stale
 
 
 def test_headline_json_is_flat_per_figure_and_repeats_byte_for_byte(tmp_path):
