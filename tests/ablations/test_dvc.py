@@ -68,7 +68,7 @@ def test_rows_are_cached_and_rerun_alone(repo):
 SWEEP = ("A4", "C0")
 
 
-@pytest.mark.slow  # two tiny rows in submitit jobs, then DVC: about 2 min on a quiet 2-core machine
+# not slow-marked, though about 2 min on a quiet 2-core machine: CI shows that a sweep lands in DVC
 def test_a_sweep_lands_in_dvc_after_the_documented_commit(repo):
     """docs/ablations.md, "On a cluster": the sweep writes each row where its stage expects it, `dvc commit` of
     those stages records them, and then nothing reruns them; `dvc metrics show` lists each row's metrics."""
