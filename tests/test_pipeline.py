@@ -304,14 +304,17 @@ def test_dvc_metrics_show_lists_every_stage_and_a_fresh_clone_shows_the_committe
     declared = _declared_metrics(repo)
     stages = {p.split("/")[2] for p in declared if p.startswith("reports/stages/")}
     assert stages == {"prepare", "template", "nerf4d", "graph", "smad", "smad_c0", "lbs"}
-    assert set(shown) == declared and all(shown[p]["data"] for p in declared), set(shown) ^ declared
+    # the ablation and preset pipelines' metrics are listed too (DVC reads every dvc.yaml); they have not run here
+    assert declared <= set(shown) and all(shown[p].get("data") for p in declared), declared - set(shown)
+    shown = {p: shown[p] for p in declared}
     assert shown["reports/headline.json"]["data"]["headline"]["smad"]["psnr"] > 10
     # committed to git (small JSON), the numbers reach a clone that has run nothing and has no DVC cache
     sh_ok(["git", "add", "-A"], repo, env)
     sh_ok(["git", "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", "run"], repo, env)
     sh_ok(["git", "clone", "-q", str(repo), str(tmp_path / "clone")], tmp_path, env)
     assert not (tmp_path / "clone" / "models").exists()
-    assert _dvc_json(tmp_path / "clone", env, "metrics", "show")[""]["data"] == shown
+    cloned = _dvc_json(tmp_path / "clone", env, "metrics", "show")[""]["data"]
+    assert {p: cloned.get(p) for p in declared} == shown
 
 
 def test_dvc_plots_show_draws_the_training_losses_and_per_frame_psnr_with_no_network(built, tmp_path):
