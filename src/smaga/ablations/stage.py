@@ -26,8 +26,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import os
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -37,8 +35,9 @@ from omegaconf import OmegaConf
 from smaga.ablations.rows import method_name, row_config, row_overrides
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
-from smaga.io.atomic import atomic_file, recover
+from smaga.io.atomic import atomic_file
 from smaga.io.lock import exclusive
+from smaga.io.publish import publication, recover
 from smaga.paths import PathsConfig
 from smaga.stages import run_stage
 
@@ -119,17 +118,6 @@ def _headline(metrics: Path) -> dict:
             for split, values in doc.items() if split != "protocol" and isinstance(values, dict)}
 
 
-def _publish(work: Path, path: Path) -> None:
-    """Replace `path` by the finished `work` folder (the old one set aside first, as smaga.io.atomic does)."""
-    if path.exists():
-        old = path.with_name(f".{path.name}.old-{os.getpid()}")
-        path.rename(old)
-        work.rename(path)
-        shutil.rmtree(old, ignore_errors=True)
-    else:
-        work.rename(path)
-
-
 def _build(cfg: SmagaConfig, name: str, work: Path) -> None:
     """Run the row's stages in `work` (resuming what a killed run left there), then write its row.json."""
     rcfg = row_config(cfg, name)
@@ -162,7 +150,7 @@ def run(cfg: SmagaConfig) -> None:
     _inputs(cfg)
     path, work = workspace(cfg, name), resume_dir(cfg, name)
     with exclusive(path, "ablate"):
-        recover(path)  # a run killed between the two renames of _publish
+        recover(path, [path])  # a killed run's publication: rolled forward, or its staged folder deleted
         if work.is_dir():
             print(f"smaga ablate: row {name} resumes from {work}", file=sys.stderr)
         work.mkdir(parents=True, exist_ok=True)
@@ -170,4 +158,6 @@ def run(cfg: SmagaConfig) -> None:
         metrics = work / row_metrics(cfg, name).relative_to(path)
         with atomic_file(metrics_file(cfg, name)) as tmp:
             tmp.write_text(json.dumps(_headline(metrics), indent=1) + "\n")
-        _publish(work, path)
+        with publication(path, [path]) as (staged,):
+            staged.rmdir()
+            work.rename(staged)  # the finished row replaces the old one at the commit
