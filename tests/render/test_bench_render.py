@@ -26,8 +26,8 @@ def test_bench_json_tiny(cpp_ext, capsys):
     assert cell["pixel_gaussian_pairs_per_s"] > 0 and cell["peak_rss_mb"] > 0
 
 
-@pytest.mark.skipif(torch.cuda.is_available(), reason="a CUDA device is present: tests/gpu runs the cuda bench")
-def test_bench_on_cuda_without_a_device_is_one_line():
+def test_bench_on_cuda_without_a_device_is_one_line(monkeypatch):
+    monkeypatch.setattr(torch.cuda, "is_available", lambda: False)  # the refusal, on a machine with or without one
     with pytest.raises(SmagaError, match="--device cuda: this torch build sees no CUDA device") as err:
         main(["render", "--n", "300", "--sizes", "32", "--device", "cuda"])
     assert "\n" not in str(err.value)
