@@ -14,11 +14,11 @@ import pandas as pd
 
 from smaga.config import SmagaConfig
 from smaga.errors import SmagaError
+from smaga.io.outputs import LOG
 from smaga.report import plots
 
 # the losses plotted: the total and the photometric one (train-lbs logs its photometric loss as `l1`)
 LOSSES = ("total", "rgb", "l1")
-LOG = "dvclive"
 
 
 def read_curve(path: Path, loss: str) -> pd.DataFrame:
