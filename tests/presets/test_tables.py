@@ -34,10 +34,12 @@ def _subject(root: Path, name: str, pgi: tuple[float, float, float, float], psnr
     _write(root / "reports" / "stages" / "nerf4d" / name / "summary.json", {"seconds": {"total": secs}})
     _write(root / "reports" / "stages" / "smad" / name / "summary.json",
            {"train_seconds": train_s, "peak_rss_mb": 3000.0})
-    for i, method in enumerate(("smad", "lbs")):
-        split = {"psnr": psnr[i], "lpips_proxy": lpips[i], "garment_error_mm": garment[i]}
+    # C0 (smad_c0, the third of evaluate.methods) renders 0.5 dB under SMAD and has no garment error
+    for i, method in enumerate(("smad", "lbs", "smad_c0")):
+        split = ({"psnr": psnr[i], "lpips_proxy": lpips[i], "garment_error_mm": garment[i]} if i < 2
+                 else {"psnr": psnr[0] - 0.5, "lpips_proxy": lpips[0]})
         _write(root / "reports" / "metrics" / name / f"{method}.json",
-               {"train": {"psnr": psnr[i] + 3}, "test_pose": split, "protocol": {"splits": ["train", "test_pose"]}})
+               {"train": {"psnr": split["psnr"] + 3}, "test_pose": split, "protocol": {"splits": ["train", "test_pose"]}})
 
 
 @pytest.fixture
@@ -69,8 +71,13 @@ def test_tables_hold_every_subject_and_judge_the_bars(cfg):
     assert main["budget_met"] and not tight["budget_met"]
     assert pd.isna(methods.loc[("skirt_long", "train"), "bar_met"])  # judged on test_pose only
     assert methods.loc[("skirt_long", "train"), "psnr_smad"] == pytest.approx(35.4)
+    # every method of evaluate.methods has its columns; the gain over each further one beside the bar's
+    assert main["psnr_smad_c0"] == pytest.approx(31.9) and main["psnr_gain_over_smad_c0"] == pytest.approx(0.5)
+    assert pd.isna(main["garment_error_mm_smad_c0"]) and main["garment_error_mm_lbs"] == 40.0
+    assert "psnr_gain_over_lbs" not in methods.columns  # the second method's gain is psnr_gain
     page = (out / "index.html").read_text()
     assert 'id="pgi"' in page and 'id="methods"' in page and 'id="benchmark"' in page and "http" not in page
+    assert "smad against lbs and smad_c0, per split" in page
 
 
 def test_a_lower_lpips_proxy_and_garment_error_are_part_of_the_bar(cfg, tmp_path):

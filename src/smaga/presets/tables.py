@@ -9,8 +9,9 @@ Reads, for `subject` and every key of `presets.subjects` (all under `paths.root`
 Writes <root>/reports/presets/
   benchmark.csv  one line per synthetic subject: the training frames' mask height, scored frames, clips, bars
   pgi.csv        one line per subject: the PGI figures and whether each meets its bar
-  methods.csv    one line per (subject, split): the first method of `evaluate.methods` against the second
-  index.html     both tables (self-contained)
+  methods.csv    one line per (subject, split): every method of `evaluate.methods` side by side, the first one's
+                 PSNR gain over each other one, its bar judged against the second
+  index.html     the three tables (self-contained)
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ BENCHMARK_AT_LEAST = {"train_mask_height_min": 0.65, "train_scored_frames": 600,
                       "test_pose_scored_frames": 150}
 # metrics JSON keys: the methods table's columns, one per method (LPIPS only where the real network ran)
 METRICS = ["psnr", "psnr_person", "psnr_garment", "ssim", "lpips", "lpips_proxy", "garment_error_mm",
-           "garment_tracking_mm", "body_error_mm", "motion_error"]
+           "garment_tracking_mm", "body_error_mm", "body_tracking_mm", "motion_error"]
 
 
 def _json(path: Path) -> dict:
@@ -91,24 +92,27 @@ def benchmark_row(cfg: SmagaConfig, name: str) -> dict | None:
 
 
 def method_rows(cfg: SmagaConfig, name: str, kind: str) -> list[dict]:
-    """One line per split of a subject: both methods' metrics side by side, the gain, the bars (kind: garment)."""
+    """One line per split of a subject: every method's metrics side by side, the first method's PSNR gain over
+    the second (`psnr_gain`, the bar's) and over each further one (`psnr_gain_over_<method>`: the C0 control
+    says what the deformer adds), the bars (kind: garment)."""
     methods = list(cfg.evaluate.methods)
     if len(methods) < 2:
         raise SmagaError(f"evaluate.methods: {methods}: the tables compare the first method with the second")
     ours, base = methods[:2]
     folder = cfg.paths.reports() / "metrics" / name
-    docs = {m: _json(folder / f"{m}.json") for m in (ours, base)}
+    docs = {m: _json(folder / f"{m}.json") for m in methods}
     summary = _json(cfg.paths.stage_report(cfg.smad.method, name) / SUMMARY)
     rows = []
     for split in [s for s in docs[ours] if s != "protocol"]:
         row = {"subject": name, "control": kind == "tight", "split": split}
         for key in METRICS:
-            a, b = (docs[m].get(split, {}).get(key) for m in (ours, base))
-            if a is None and b is None:
+            values = [docs[m].get(split, {}).get(key) for m in methods]
+            if all(v is None for v in values):
                 continue
-            row[f"{key}_{ours}"] = math.nan if a is None else float(a)
-            row[f"{key}_{base}"] = math.nan if b is None else float(b)
-        row["psnr_gain"] = row.get(f"psnr_{ours}", math.nan) - row.get(f"psnr_{base}", math.nan)
+            row |= {f"{key}_{m}": math.nan if v is None else float(v) for m, v in zip(methods, values)}
+        gain = {m: row.get(f"psnr_{ours}", math.nan) - row.get(f"psnr_{m}", math.nan) for m in methods[1:]}
+        row["psnr_gain"] = gain[base]
+        row |= {f"psnr_gain_over_{m}": gain[m] for m in methods[2:]}
         if split == BAR_SPLIT:
             lower = [row.get(f"{k}_{ours}", math.nan) < row.get(f"{k}_{base}", math.nan)
                      for k in ("lpips_proxy", "garment_error_mm")]  # NaN (not measured) is never lower
@@ -143,9 +147,9 @@ def render_page(cfg: SmagaConfig, tables: dict[str, pd.DataFrame]) -> str:
     sections = [{"name": name, "columns": list(t.columns),
                  "rows": [[_cell(v) for v in rec] for rec in t.astype(object).itertuples(index=False)]}
                 for name, t in tables.items()]
-    methods = list(cfg.evaluate.methods)[:2]
+    methods = list(cfg.evaluate.methods)
     return env.get_template("presets.html.j2").render(
-        sections=sections, ours=methods[0], base=methods[1], bars=PGI_AT_LEAST | PGI_AT_MOST | BENCHMARK_AT_LEAST,
+        sections=sections, ours=methods[0], base=methods[1], others=methods[2:], bars=PGI_AT_LEAST | PGI_AT_MOST | BENCHMARK_AT_LEAST,
         gain=PSNR_GAIN_BAR,
         split=BAR_SPLIT, train_seconds=TRAIN_SECONDS_BAR, train_mb=TRAIN_RSS_MB_BAR, profile=cfg.profile.name)
 
