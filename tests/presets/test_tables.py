@@ -39,7 +39,8 @@ def _subject(root: Path, name: str, pgi: tuple[float, float, float, float], psnr
         split = ({"psnr": psnr[i], "lpips_proxy": lpips[i], "garment_error_mm": garment[i]} if i < 2
                  else {"psnr": psnr[0] - 0.5, "lpips_proxy": lpips[0]})
         _write(root / "reports" / "metrics" / name / f"{method}.json",
-               {"train": {"psnr": split["psnr"] + 3}, "test_pose": split, "protocol": {"splits": ["train", "test_pose"]}})
+               {"train": {"psnr": split["psnr"] + 3}, "test_pose": split,
+                "protocol": {"splits": ["train", "test_pose"]}})
 
 
 @pytest.fixture

@@ -149,9 +149,9 @@ def render_page(cfg: SmagaConfig, tables: dict[str, pd.DataFrame]) -> str:
                 for name, t in tables.items()]
     methods = list(cfg.evaluate.methods)
     return env.get_template("presets.html.j2").render(
-        sections=sections, ours=methods[0], base=methods[1], others=methods[2:], bars=PGI_AT_LEAST | PGI_AT_MOST | BENCHMARK_AT_LEAST,
-        gain=PSNR_GAIN_BAR,
-        split=BAR_SPLIT, train_seconds=TRAIN_SECONDS_BAR, train_mb=TRAIN_RSS_MB_BAR, profile=cfg.profile.name)
+        sections=sections, ours=methods[0], base=methods[1], others=methods[2:],
+        bars=PGI_AT_LEAST | PGI_AT_MOST | BENCHMARK_AT_LEAST, gain=PSNR_GAIN_BAR, split=BAR_SPLIT,
+        train_seconds=TRAIN_SECONDS_BAR, train_mb=TRAIN_RSS_MB_BAR, profile=cfg.profile.name)
 
 
 def run(cfg: SmagaConfig) -> None:
